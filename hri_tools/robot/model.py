@@ -1,0 +1,145 @@
+"""The whole robot: every link frame of the tree, named chains, bounding segments."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hri_tools.config import RobotConfig, Segment
+from hri_tools.geometry.transforms import axis_angle_to_matrix, homogeneous
+from hri_tools.robot.chain import Chain
+from hri_tools.robot.errors import RobotError
+from hri_tools.robot.stand_in import URDF_PATH
+from hri_tools.robot.urdf import Joint, RobotDescription, load_urdf
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Bounding segments at one configuration: endpoints (K, 2, 3), radii (K,),
+    names and the link each one rides on."""
+
+    names: tuple[str, ...]
+    links: tuple[str, ...]
+    ends: Array
+    radii: Array
+
+
+class RobotModel:
+    """A URDF tree with its movable joints in file order and its named chains."""
+
+    def __init__(self, desc: RobotDescription, config: RobotConfig | None = None) -> None:
+        self.config = config if config is not None else RobotConfig()
+        self.description = desc
+        self.name = desc.name
+        children = {j.child for j in desc.joints}
+        roots = [ln for ln in desc.links if ln not in children]
+        if len(roots) != 1:
+            raise RobotError(f"{desc.source}: expected one root link, found {roots}")
+        self.root = roots[0]
+        by_parent: dict[str, list[Joint]] = {}
+        for j in desc.joints:
+            by_parent.setdefault(j.parent, []).append(j)
+        order: list[Joint] = []
+        stack = [self.root]
+        while stack:
+            link = stack.pop(0)
+            for j in by_parent.get(link, []):
+                order.append(j)
+                stack.append(j.child)
+        self._order = tuple(order)
+        movable = [j for j in desc.joints if j.movable]
+        self.joints: tuple[Joint, ...] = tuple(movable)
+        self.joint_names: tuple[str, ...] = tuple(j.name for j in movable)
+        self._index = {n: i for i, n in enumerate(self.joint_names)}
+        self.n = len(movable)
+        self.lower = np.array([j.lower for j in movable])
+        self.upper = np.array([j.upper for j in movable])
+        self.velocity = np.array([j.velocity for j in movable])
+        self.links: tuple[str, ...] = desc.links
+        self._chains: dict[str, Chain] = {}
+
+    # ------------------------------------------------------------------ chains
+    @property
+    def chain_names(self) -> tuple[str, ...]:
+        """Names of the configured chains."""
+        return tuple(self.config.chains)
+
+    def chain(self, name: str) -> Chain:
+        """The configured chain ``name`` (``arm_left``, ``arm_right``, ...)."""
+        if name not in self.config.chains:
+            raise RobotError(f"unknown chain {name!r} (chains: {', '.join(self.chain_names)})")
+        if name not in self._chains:
+            c = self.config.chains[name]
+            self._chains[name] = Chain(self.description, c.base, c.tip, name)
+        return self._chains[name]
+
+    def chain_indices(self, name: str) -> NDArray[np.intp]:
+        """Positions of a chain's joints in the full joint vector."""
+        return np.array([self._index[n] for n in self.chain(name).joint_names])
+
+    def joint_index(self, name: str) -> int:
+        """Position of joint ``name`` in the full joint vector."""
+        try:
+            return self._index[name]
+        except KeyError:
+            raise RobotError(f"unknown joint {name!r}") from None
+
+    def check_q(self, q: ArrayLike) -> Array:
+        """Full joint vector as floats; raises :class:`RobotError` if wrong length or not finite."""
+        arr = np.asarray(q, dtype=float).reshape(-1)
+        if arr.shape[0] != self.n:
+            raise RobotError(f"robot {self.name}: expected {self.n} joint values, got "
+                             f"{arr.shape[0]}")
+        if not np.all(np.isfinite(arr)):
+            raise RobotError(f"robot {self.name}: joint values must be finite")
+        return arr
+
+    def q_from_mapping(self, values: Mapping[str, float]) -> Array:
+        """Full joint vector from a name → value mapping; every joint must be present."""
+        missing = [n for n in self.joint_names if n not in values]
+        if missing:
+            raise RobotError(f"missing joint values: {', '.join(missing)}")
+        return np.array([float(values[n]) for n in self.joint_names])
+
+    # ------------------------------------------------------------------ tree FK
+    def link_poses(self, q: ArrayLike) -> dict[str, Array]:
+        """Pose (4×4, root frame) of every link, (2.9)-(2.11) over the tree."""
+        q = self.check_q(q)
+        poses: dict[str, Array] = {self.root: np.eye(4)}
+        for j in self._order:
+            T = poses[j.parent] @ j.origin
+            if j.movable:
+                v = q[self._index[j.name]]
+                if j.type == "prismatic":
+                    T = T @ homogeneous(None, j.axis * v)
+                else:
+                    T = T @ homogeneous(axis_angle_to_matrix(j.axis, v))
+            poses[j.child] = T
+        return poses
+
+    def segments(self, q: ArrayLike, table: Mapping[str, Segment] | None = None,
+                 poses: Mapping[str, Array] | None = None) -> Segments:
+        """Bounding segments (link axis from joint origin to joint origin) at ``q``."""
+        table = table if table is not None else self.config.segments
+        if poses is None:
+            poses = self.link_poses(q)
+        ends = np.empty((len(table), 2, 3))
+        for k, (name, seg) in enumerate(table.items()):
+            for end, link in enumerate((seg.link, seg.end)):
+                if link not in poses:
+                    raise RobotError(f"robot.segments.{name}: unknown link {link!r}")
+                ends[k, end] = poses[link][:3, 3]
+        return Segments(tuple(table), tuple(s.link for s in table.values()), ends,
+                        np.array([s.radius for s in table.values()]))
+
+
+def load_robot(config: RobotConfig | None = None) -> RobotModel:
+    """The robot of ``config`` (default: the bundled DIA10 stand-in)."""
+    config = config if config is not None else RobotConfig()
+    path = config.urdf or URDF_PATH
+    return RobotModel(load_urdf(path), config)
