@@ -42,19 +42,25 @@ def run(group: Callable[..., Any]) -> int:
     except click.exceptions.Abort:
         err_console.print("hri: aborted")
         return 130
+    except click.UsageError as exc:
+        where = f" (see '{exc.ctx.command_path} --help')" if exc.ctx is not None else ""
+        err_console.print(f"hri: error: {exc.format_message()}{where}", markup=False,
+                          highlight=False, soft_wrap=True)
+        return 2
     except click.ClickException as exc:
-        exc.show()
+        err_console.print(f"hri: error: {exc.format_message()}", markup=False,
+                          highlight=False, soft_wrap=True)
         return exc.exit_code
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except InputError as exc:
-        err_console.print(f"hri: error: {exc}", markup=False, highlight=False)
+        err_console.print(f"hri: error: {exc}", markup=False, highlight=False, soft_wrap=True)
         return 2
     except CheckFailedError as exc:
-        err_console.print(f"hri: check failed: {exc}", markup=False, highlight=False)
+        err_console.print(f"hri: check failed: {exc}", markup=False, highlight=False, soft_wrap=True)
         return 1
     except HriError as exc:
-        err_console.print(f"hri: error: {exc}", markup=False, highlight=False)
+        err_console.print(f"hri: error: {exc}", markup=False, highlight=False, soft_wrap=True)
         return 1
     except KeyboardInterrupt:
         err_console.print("hri: interrupted")

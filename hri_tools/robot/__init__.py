@@ -2,6 +2,7 @@
 
 from hri_tools.robot.chain import Chain, ChainLink
 from hri_tools.robot.errors import RobotError
+from hri_tools.robot.ik import IKResult, solve_ik
 from hri_tools.robot.limits import LimitViolation, limit_margin, violations, within_limits
 from hri_tools.robot.model import RobotModel, Segments, load_robot
 from hri_tools.robot.stand_in import URDF_PATH, build_urdf, joint_names
@@ -11,6 +12,7 @@ __all__ = [
     "URDF_PATH",
     "Chain",
     "ChainLink",
+    "IKResult",
     "Joint",
     "LimitViolation",
     "RobotDescription",
@@ -23,6 +25,7 @@ __all__ = [
     "load_robot",
     "load_urdf",
     "parse_urdf",
+    "solve_ik",
     "violations",
     "within_limits",
 ]

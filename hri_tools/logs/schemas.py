@@ -1,0 +1,299 @@
+"""ROS 2 message definitions (``ros2msg`` schema texts) of every type a log holds.
+
+The texts are the ones rosbag2 writes (dependencies appended after ``=`` * 80
+separators, ``MSG: pkg/Type`` headers), generated once with
+``rosbags.typesys`` (ROS 2 Humble store) and frozen here, plus the project's own
+``hri_msgs/msg/TargetObservation``.
+"""
+
+from __future__ import annotations
+
+SEP = "=" * 80
+
+IMAGE = "sensor_msgs/msg/Image"
+
+_IMAGE_TEXT = """\
+std_msgs/Header header
+uint32 height
+uint32 width
+string encoding
+uint8 is_bigendian
+uint32 step
+uint8[] data
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
+
+_CAMERA_INFO_TEXT = """\
+std_msgs/Header header
+uint32 height
+uint32 width
+string distortion_model
+float64[] d
+float64[9] k
+float64[9] r
+float64[12] p
+uint32 binning_x
+uint32 binning_y
+sensor_msgs/RegionOfInterest roi
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: sensor_msgs/RegionOfInterest
+uint32 x_offset
+uint32 y_offset
+uint32 height
+uint32 width
+bool do_rectify
+"""
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+
+_JOINT_STATE_TEXT = """\
+std_msgs/Header header
+string[] name
+float64[] position
+float64[] velocity
+float64[] effort
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+
+_TF_MESSAGE_TEXT = """\
+geometry_msgs/TransformStamped[] transforms
+================================================================================
+MSG: geometry_msgs/TransformStamped
+std_msgs/Header header
+string child_frame_id
+geometry_msgs/Transform transform
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Transform
+geometry_msgs/Vector3 translation
+geometry_msgs/Quaternion rotation
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+"""
+
+POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
+
+_POSE_STAMPED_TEXT = """\
+std_msgs/Header header
+geometry_msgs/Pose pose
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Pose
+geometry_msgs/Point position
+geometry_msgs/Quaternion orientation
+================================================================================
+MSG: geometry_msgs/Point
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+"""
+
+POSE_ARRAY = "geometry_msgs/msg/PoseArray"
+
+_POSE_ARRAY_TEXT = """\
+std_msgs/Header header
+geometry_msgs/Pose[] poses
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Pose
+geometry_msgs/Point position
+geometry_msgs/Quaternion orientation
+================================================================================
+MSG: geometry_msgs/Point
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+"""
+
+POINT_CLOUD2 = "sensor_msgs/msg/PointCloud2"
+
+_POINT_CLOUD2_TEXT = """\
+std_msgs/Header header
+uint32 height
+uint32 width
+sensor_msgs/PointField[] fields
+bool is_bigendian
+uint32 point_step
+uint32 row_step
+uint8[] data
+bool is_dense
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: sensor_msgs/PointField
+uint8 INT8=1
+uint8 UINT8=2
+uint8 INT16=3
+uint8 UINT16=4
+uint8 INT32=5
+uint8 UINT32=6
+uint8 FLOAT32=7
+uint8 FLOAT64=8
+string name
+uint32 offset
+uint8 datatype
+uint32 count
+"""
+TARGET_OBSERVATION = "hri_msgs/msg/TargetObservation"
+
+_TARGET_OBSERVATION_TEXT = """\
+# Calibration target seen in one image (hri project type, see docs/log-format.md).
+# valid: the target was detected; reason: why not (empty when valid).
+# u, v: centroid of the target's pixels (px, pixel centres at integers);
+# area: number of target pixels (px^2); position: target centre in the header's
+# optical frame (m), meaningful only when has_position is true.
+std_msgs/Header header
+bool valid
+string reason
+float64 u
+float64 v
+float64 area
+bool has_position
+geometry_msgs/Point position
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Point
+float64 x
+float64 y
+float64 z
+"""
+
+#: ros2msg schema text of each message type, by type name.
+SCHEMAS: dict[str, str] = {
+    IMAGE: _IMAGE_TEXT,
+    CAMERA_INFO: _CAMERA_INFO_TEXT,
+    JOINT_STATE: _JOINT_STATE_TEXT,
+    TF_MESSAGE: _TF_MESSAGE_TEXT,
+    POSE_STAMPED: _POSE_STAMPED_TEXT,
+    POSE_ARRAY: _POSE_ARRAY_TEXT,
+    POINT_CLOUD2: _POINT_CLOUD2_TEXT,
+    TARGET_OBSERVATION: _TARGET_OBSERVATION_TEXT,
+}
+
+SCHEMA_ENCODING = "ros2msg"
+MESSAGE_ENCODING = "cdr"
+PROFILE = "ros2"
+
+# Topics of the log format (docs/log-format.md).
+DEPTH_TOPIC = "/camera/depth/image_raw"
+DEPTH_INFO_TOPIC = "/camera/depth/camera_info"
+RGB_TOPIC = "/camera/rgb/image_raw"
+RGB_INFO_TOPIC = "/camera/rgb/camera_info"
+JOINT_STATES_TOPIC = "/joint_states"
+TF_TOPIC = "/tf"
+TF_STATIC_TOPIC = "/tf_static"
+GT_CAMERA_POSE_TOPIC = "/ground_truth/camera_pose"
+GT_RGB_CAMERA_POSE_TOPIC = "/ground_truth/rgb_camera_pose"
+GT_LABELS_TOPIC = "/ground_truth/labels"
+GT_OBSTACLES_TOPIC = "/ground_truth/obstacles"
+TARGET_TOPIC = "/calibration/target"
+
+DEPTH_FRAME = "camera_depth_optical_frame"
+RGB_FRAME = "camera_rgb_optical_frame"
+BASE_FRAME = "base_link"
+
+#: Name of the MCAP metadata record with the log's string map; its format version.
+METADATA_NAME = "hri"
+FORMAT_VERSION = "1"
+#: Metadata record written by ``LogWriter.close`` (``status``: complete|interrupted|failed).
+STATUS_METADATA_NAME = "hri_recording"
+
+#: Image encodings: name -> (numpy dtype, channels).
+IMAGE_ENCODINGS: dict[str, tuple[str, int]] = {
+    "16UC1": ("<u2", 1),
+    "mono16": ("<u2", 1),
+    "32FC1": ("<f4", 1),
+    "mono8": ("u1", 1),
+    "8UC1": ("u1", 1),
+    "rgb8": ("u1", 3),
+    "bgr8": ("u1", 3),
+    "rgba8": ("u1", 4),
+    "bgra8": ("u1", 4),
+}
+
+
+def camera_info_topic(image_topic: str) -> str:
+    """The ``camera_info`` sibling of an image topic: ``/a/b/image_raw`` -> ``/a/b/camera_info``."""
+    head, _, _ = image_topic.rpartition("/")
+    return f"{head}/camera_info"
