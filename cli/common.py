@@ -54,13 +54,16 @@ def run(group: Callable[..., Any]) -> int:
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except InputError as exc:
-        err_console.print(f"hri: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        err_console.print(f"hri: error: {exc}", markup=False, highlight=False,
+                          soft_wrap=True)
         return 2
     except CheckFailedError as exc:
-        err_console.print(f"hri: check failed: {exc}", markup=False, highlight=False, soft_wrap=True)
+        err_console.print(f"hri: check failed: {exc}", markup=False, highlight=False,
+                          soft_wrap=True)
         return 1
     except HriError as exc:
-        err_console.print(f"hri: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        err_console.print(f"hri: error: {exc}", markup=False, highlight=False,
+                          soft_wrap=True)
         return 1
     except KeyboardInterrupt:
         err_console.print("hri: interrupted")

@@ -100,6 +100,9 @@ class Chain:
     # ------------------------------------------------------------------ inputs
     def check_q(self, q: ArrayLike) -> Array:
         """``q`` as a float array of length n; raises :class:`RobotError` otherwise."""
+        if (isinstance(q, np.ndarray) and q.dtype == np.float64 and q.shape == (self.n,)
+                and q.flags.c_contiguous):
+            return q  # finiteness is checked by the kernels
         arr = np.asarray(q, dtype=float).reshape(-1)
         if arr.shape[0] != self.n:
             raise RobotError(f"chain {self.name}: expected {self.n} joint values, got "
@@ -119,7 +122,11 @@ class Chain:
     # ------------------------------------------------------------------ kinematics
     def frames(self, q: ArrayLike) -> Array:
         """Child frames of the n movable joints in the base frame, (n, 4, 4), (2.9)."""
-        return kernels.chain_frames(self._fixed, self._axes, self._prismatic, self.check_q(q))
+        try:
+            return kernels.chain_frames(self._fixed, self._axes, self._prismatic,
+                                        self.check_q(q))
+        except ValueError:
+            raise RobotError(f"chain {self.name}: joint values must be finite") from None
 
     def link_pose(self, q: ArrayLike, link: str | None = None,
                   frames: Array | None = None) -> Array:
@@ -160,10 +167,17 @@ class Chain:
         return self.jacobian_at(q, link, p, frames)
 
     def fk_jacobian(self, q: ArrayLike) -> tuple[Array, Array]:
-        """Tip pose and tip Jacobian from one FK pass."""
-        frames = self.frames(q)
-        T = self.link_pose(q, self.tip, frames)
-        return T, self.jacobian_at(q, self.tip, T[:3, 3], frames)
+        """Tip pose and tip Jacobian from one compiled FK pass (the controller's hot path)."""
+        tip = self._links[self.tip]
+        if tip.anchor != self.n - 1:  # the tip rides on an earlier joint: general path
+            frames = self.frames(q)
+            T = self.link_pose(q, self.tip, frames)
+            return T, self.jacobian_at(q, self.tip, T[:3, 3], frames)
+        try:
+            return kernels.tip_pose_jacobian(self._fixed, self._axes, self._prismatic,
+                                             self.check_q(q), tip.offset)
+        except ValueError:
+            raise RobotError(f"chain {self.name}: joint values must be finite") from None
 
     def manipulability(self, q: ArrayLike, m: int = 6) -> float:
         """w(θ) = sqrt(det(J Jᵀ)), eq. (3.39), of the tip Jacobian's first m rows

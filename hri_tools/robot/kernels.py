@@ -10,6 +10,20 @@ import numpy as np
 from numba import njit
 
 
+@njit(cache=True, inline="always")
+def _mul_rigid(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """out = A B for rigid 4×4 transforms (last row 0 0 0 1), without BLAS."""
+    for r in range(3):
+        a0, a1, a2 = A[r, 0], A[r, 1], A[r, 2]
+        for c in range(4):
+            out[r, c] = a0 * B[0, c] + a1 * B[1, c] + a2 * B[2, c]
+        out[r, 3] += A[r, 3]
+    out[3, 0] = 0.0
+    out[3, 1] = 0.0
+    out[3, 2] = 0.0
+    out[3, 3] = 1.0
+
+
 @njit(cache=True)
 def chain_frames(fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
                  q: np.ndarray) -> np.ndarray:
@@ -18,14 +32,18 @@ def chain_frames(fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
     ``fixed[i]`` (4×4) takes the previous movable joint's child frame (or the
     chain base) to joint i's origin, fixed joints folded in; ``axes[i]`` is the
     unit axis in that frame; M_i rotates about it (Rodrigues) or, for a
-    prismatic joint, translates along it. Returns (n, 4, 4).
+    prismatic joint, translates along it. Returns (n, 4, 4); a non-finite joint
+    value raises ValueError.
     """
     n = q.shape[0]
     out = np.empty((n, 4, 4))
     T = np.eye(4)
-    M = np.eye(4)
+    A = np.empty((4, 4))
+    M = np.empty((4, 4))
     for i in range(n):
-        T = T @ fixed[i]
+        if not np.isfinite(q[i]):
+            raise ValueError("joint values must be finite")
+        _mul_rigid(T, fixed[i], A)
         x, y, z = axes[i, 0], axes[i, 1], axes[i, 2]
         for r in range(4):
             for c in range(4):
@@ -47,8 +65,8 @@ def chain_frames(fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
             M[2, 0] = z * x * v - y * s
             M[2, 1] = z * y * v + x * s
             M[2, 2] = c + z * z * v
-        T = T @ M
-        out[i] = T
+        _mul_rigid(A, M, out[i])
+        T = out[i]
     return out
 
 
@@ -64,8 +82,10 @@ def point_jacobian(frames: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
     n = frames.shape[0]
     J = np.zeros((6, n))
     for i in range(n_active):
-        R = frames[i, :3, :3]
-        h = R @ axes[i]
+        a0, a1, a2 = axes[i, 0], axes[i, 1], axes[i, 2]
+        h = np.empty(3)
+        for r in range(3):
+            h[r] = frames[i, r, 0] * a0 + frames[i, r, 1] * a1 + frames[i, r, 2] * a2
         if prismatic[i]:
             J[0, i] = h[0]
             J[1, i] = h[1]
@@ -81,3 +101,17 @@ def point_jacobian(frames: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
             J[4, i] = h[1]
             J[5, i] = h[2]
     return J
+
+
+@njit(cache=True)
+def tip_pose_jacobian(fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
+                      q: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tip pose T = T_n · offset (2.9) and its Jacobian (2.27) in one pass."""
+    frames = chain_frames(fixed, axes, prismatic, q)
+    T = np.empty((4, 4))
+    _mul_rigid(frames[frames.shape[0] - 1], offset, T)
+    p = np.empty(3)
+    p[0] = T[0, 3]
+    p[1] = T[1, 3]
+    p[2] = T[2, 3]
+    return T, point_jacobian(frames, axes, prismatic, frames.shape[0], p)

@@ -120,6 +120,8 @@ def _shape(kind: str, xyz, rpy, size: str, material: str) -> str:
 
 
 def _link(name: str, body: str = "", inertial: str = "") -> str:
+    # frame-only links get a negligible mass, so simulators add none of their own
+    inertial = inertial or _inertial(1e-4, 0.005, 0.01)
     return f'  <link name="{name}">\n{inertial}{body}  </link>\n'
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -40,7 +42,7 @@ def test_round_trip_near_half_turn():
 
 def test_product_is_matrix_product(rng):
     qs = _random_quats(rng)
-    for a, b in zip(qs[:-1], qs[1:], strict=True):
+    for a, b in itertools.pairwise(qs):
         np.testing.assert_allclose(quat.to_matrix(quat.product(a, b)),
                                    quat.to_matrix(a) @ quat.to_matrix(b), atol=1e-12)
 

@@ -35,10 +35,10 @@ def bullet():
 
 
 def _set(cid, body, robot: RobotModel, q15):
+    index = {pb.getJointInfo(body, j, physicsClientId=cid)[1].decode(): j
+             for j in range(pb.getNumJoints(body, physicsClientId=cid))}
     for i, name in enumerate(robot.joint_names):
-        idx = [j for j in range(pb.getNumJoints(body, physicsClientId=cid))
-               if pb.getJointInfo(body, j, physicsClientId=cid)[1].decode() == name][0]
-        pb.resetJointState(body, idx, q15[i], physicsClientId=cid)
+        pb.resetJointState(body, index[name], q15[i], physicsClientId=cid)
 
 
 @pytest.mark.parametrize("chain_name", ["arm_left", "arm_right"])

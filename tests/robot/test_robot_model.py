@@ -105,3 +105,14 @@ def test_segments_follow_joint_origins(robot, rng):
     np.testing.assert_allclose(seg.ends[k, 1], poses["arm_left_link_4_u"][:3, 3])
     assert seg.radii[k] == 0.08
     assert len(seg.names) == 2 + 2 * 7
+
+
+def test_non_finite_joint_values_are_refused_on_every_path(robot):
+    chain = robot.chain("arm_left")
+    q = np.zeros(8)
+    q[3] = np.inf
+    for call in (chain.frames, chain.fk_jacobian, chain.link_pose, chain.jacobian):
+        with pytest.raises(RobotError, match="must be finite"):
+            call(q)
+    with pytest.raises(RobotError, match="must be finite"):
+        robot.link_poses(np.full(15, np.nan))

@@ -21,6 +21,7 @@
     <collision><origin xyz="0 0 0.03" rpy="0 0 0"/><geometry><cylinder radius="0.13" length="0.06"/></geometry></collision>
   </link>
   <link name="torso_link_top">
+    <inertial><mass value="0.0001"/><origin xyz="0 0 0"/><inertia ixx="1.45833e-09" iyy="1.45833e-09" izz="1.25e-09" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
   <joint name="torso_joint_b1" type="revolute">
     <parent link="base_link"/><child link="torso_link_b1"/>
@@ -87,6 +88,7 @@
     <collision><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.06 0.06 0.08"/></geometry></collision>
   </link>
   <link name="arm_left_tool_tip">
+    <inertial><mass value="0.0001"/><origin xyz="0 0 0"/><inertia ixx="1.45833e-09" iyy="1.45833e-09" izz="1.25e-09" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
   <link name="arm_left_target">
     <inertial><mass value="0.05"/><origin xyz="0 0 0"/><inertia ixx="4.66667e-05" iyy="4.66667e-05" izz="4e-05" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -202,6 +204,7 @@
     <collision><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.06 0.06 0.08"/></geometry></collision>
   </link>
   <link name="arm_right_tool_tip">
+    <inertial><mass value="0.0001"/><origin xyz="0 0 0"/><inertia ixx="1.45833e-09" iyy="1.45833e-09" izz="1.25e-09" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
   <joint name="arm_right_joint_1_s" type="revolute">
     <parent link="torso_link_b1"/><child link="arm_right_link_1_s"/>
