@@ -12,11 +12,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pybullet as pb  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pybullet as pb
 
-from hri_tools.robot import URDF_PATH, load_robot, solve_ik  # noqa: E402
+from hri_tools.robot import URDF_PATH, load_robot, solve_ik
 
 
 def main(out: Path) -> None:

@@ -13,7 +13,7 @@ def test_bench_kinematics_smoke():
     r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_kinematics.py"),
                         "--smoke"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    rows = [ln for ln in r.stdout.splitlines() 
+    rows = [ln for ln in r.stdout.splitlines()
             if ln.startswith("| ") and "µs" not in ln and "---" not in ln]
     assert len(rows) == 3
     for row in rows[1:]:
