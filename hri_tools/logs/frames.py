@@ -1,0 +1,124 @@
+"""Depth frames, each with the joint state interpolated to its stamp, in one pass.
+
+The depth topic and the joint-state topic are read together in log-time
+order; a frame waits until a joint sample stamped at or after it has been read
+(joint stamps are checked never to go backwards), so the match is the same as
+with the whole trajectory in hand (:mod:`interpolate`). If frames pile up (a
+log whose joint states were logged far behind the images), the joint states
+are loaded in a separate pass instead.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from hri_tools.logs import schemas as sch
+from hri_tools.logs.images import depth_array
+from hri_tools.logs.interpolate import DEFAULT_TOLERANCE_NS, JointMatch, JointStream
+
+if TYPE_CHECKING:
+    from hri_tools.logs.reader import LogReader
+
+MAX_PENDING = 256
+#: joint states are read this much (log time) beyond the requested range
+JOINT_MARGIN_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class DepthFrame:
+    """One depth image: ``depth_mm`` is a read-only (H, W) uint16 view (mm, 0 = none).
+
+    ``joints`` is the joint state at ``stamp_ns`` (``joints.matched`` False, with a
+    reason, when no sample lies within the tolerance on both sides), or None when
+    frames were read without joints.
+    """
+
+    index: int
+    stamp_ns: int
+    log_time_ns: int
+    frame_id: str
+    depth_mm: np.ndarray
+    joints: JointMatch | None
+
+    @property
+    def matched(self) -> bool:
+        """True when a joint state was interpolated to this frame."""
+        return self.joints is not None and self.joints.matched
+
+
+def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
+                      joints_topic: str | None = sch.JOINT_STATES_TOPIC,
+                      start_ns: int | None = None, end_ns: int | None = None,
+                      tolerance_ns: int = DEFAULT_TOLERANCE_NS,
+                      require_camera_info: bool = True) -> Iterator[DepthFrame]:
+    """Depth frames of ``topic`` (log time in [start_ns, end_ns)) with joint states.
+
+    ``joints_topic=None`` reads frames alone. The image topic must have its
+    ``camera_info`` sibling unless ``require_camera_info`` is False.
+    """
+    depth = reader.topic(topic, sch.IMAGE)
+    if require_camera_info:
+        info_topic = sch.camera_info_topic(topic)
+        if info_topic not in reader.topics:
+            from hri_tools.logs.errors import LogTopicError
+
+            raise LogTopicError(f"{reader.path}: image topic {topic} has no camera_info "
+                                f"({info_topic} missing)")
+    if joints_topic is None:
+        for k, (info, m) in enumerate(reader.messages([topic], start_ns, end_ns)):
+            msg = reader.decode(info, m)
+            yield DepthFrame(k, msg.stamp_ns, m.log_time, msg.frame_id,
+                             depth_array(msg, topic), None)
+        return
+    js = reader.topic(joints_topic, sch.JOINT_STATE)
+    stream = JointStream(joints_topic, tolerance_ns)
+    names_cache: dict = {}
+    pending: deque[tuple[int, int, str, np.ndarray]] = deque()
+    preloaded = False
+    index = 0
+    lo = None if start_ns is None else start_ns - JOINT_MARGIN_NS
+    hi = None if end_ns is None else end_ns + JOINT_MARGIN_NS
+
+    def emit() -> Iterator[DepthFrame]:
+        nonlocal index
+        while pending and stream.ready(pending[0][0]):
+            stamp, log_time, frame_id, arr = pending.popleft()
+            yield DepthFrame(index, stamp, log_time, frame_id, arr, stream.match(stamp))
+            index += 1
+            if not preloaded:
+                stream.prune(stamp)
+
+    for info, m in reader.messages([topic, joints_topic], lo, hi):
+        if info.channel_id == js.channel_id:
+            if preloaded:
+                continue
+            msg = reader.decode(info, m, names_cache=names_cache)
+            stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
+        elif info.channel_id == depth.channel_id:
+            if (start_ns is not None and m.log_time < start_ns) or \
+                    (end_ns is not None and m.log_time >= end_ns):
+                continue
+            msg = reader.decode(info, m)
+            pending.append((msg.stamp_ns, m.log_time, msg.frame_id, depth_array(msg, topic)))
+            if len(pending) > MAX_PENDING and not preloaded:
+                stream = _preload(reader, joints_topic, tolerance_ns)
+                preloaded = True
+        yield from emit()
+    stream.finished = True
+    yield from emit()
+
+
+def _preload(reader: LogReader, topic: str, tolerance_ns: int) -> JointStream:
+    traj = reader.joint_states(topic)
+    stream = JointStream(topic, tolerance_ns)
+    stream.names = traj.names
+    stream.stamps = traj.stamps_ns.tolist()
+    stream.positions = list(traj.position)
+    stream.velocities = None if traj.velocity is None else list(traj.velocity)
+    stream.finished = True
+    return stream

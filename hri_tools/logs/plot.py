@@ -1,0 +1,36 @@
+"""A timeline figure of a log: one row per topic, a tick per message (log time)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hri_tools.atomic import atomic_path
+from hri_tools.logs import mcap_read as mr
+from hri_tools.logs.reader import LogReader
+
+
+def plot_timeline(log: str | Path, png: str | Path) -> Path:
+    """Write a PNG of message log times per topic (from the message indexes)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with LogReader(log) as r, open(r.path, "rb") as f:
+        times = mr.read_message_indexes(f, r.index)
+        t0 = r.start_ns
+        rows = [(name, [(t - t0) / 1e9 for t, _ in times.get(info.channel_id, [])])
+                for name, info in sorted(r.topics.items())]
+        title = f"{r.path.name}: {r.message_count} messages, {r.duration_s:.2f} s"
+    fig, ax = plt.subplots(figsize=(10, 0.45 * len(rows) + 1.5))
+    for k, (_, ts) in enumerate(rows):
+        ax.plot(ts, [k] * len(ts), "|", markersize=8)
+    ax.set_yticks(range(len(rows)), [name for name, _ in rows])
+    ax.set_xlabel("log time since first message (s)")
+    ax.set_title(title)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    with atomic_path(png, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
+    plt.close(fig)
+    return Path(png)
