@@ -1,5 +1,142 @@
-"""Placeholder: this command group is not built yet."""
+"""``hri simulate`` (Table 3.1 on the pybullet plant) and ``hri control`` (the
+controller's field plots and status codes)."""
 
 from __future__ import annotations
 
-COMMANDS: list = []
+import click
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from cli.common import console, emit_json, err_console
+from hri_tools import config as cfg
+
+
+def _fmt(v: object, unit: str = "", digits: int = 3) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}{unit}"
+    return str(v)
+
+
+@click.command("simulate")
+@click.option("--scenario", required=True, help="sim1 … sim6 (or another scenario name/file).")
+@click.option("--no-avoidance", "no_avoidance", is_flag=True,
+              help="Run without the repulsive fields (links, EE, Algorithm I).")
+@click.option("--compare", is_flag=True, help="Run with and without avoidance.")
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False), default=None,
+              help="Directory for metrics.json and the figures (default: simulate-SCENARIO).")
+@click.option("--duration", type=float, default=None,
+              help="Simulated seconds (default: the scenario's duration).")
+@click.option("--no-figures", "no_figures", is_flag=True, help="Write metrics.json only.")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
+              help="YAML configuration merged over the defaults (controller, robot).")
+@click.option("--json", "as_json", is_flag=True, help="Print the metrics (no time series).")
+def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str | None,
+                 duration: float | None, no_figures: bool, config_path: str | None,
+                 as_json: bool) -> None:
+    """Run a Table 3.1 simulation: the controller on the simulated robot at 500 Hz."""
+    from hri_tools.errors import InputError
+    from hri_tools.replay.sim_report import simulate, summary
+
+    if no_avoidance and compare:
+        raise InputError("--no-avoidance and --compare exclude each other")
+    if duration is not None and not duration > 0:
+        raise InputError(f"--duration must be > 0, got {duration}")
+    mode = "compare" if compare else "no_avoidance" if no_avoidance else "avoidance"
+    config = cfg.load(config_path)
+    out_dir = output or f"simulate-{scenario}"
+    columns = (TextColumn("[bold]simulating[/bold] {task.description}"), BarColumn(),
+               TextColumn("{task.completed}/{task.total} cycles"), TimeElapsedColumn())
+    with Progress(*columns, console=err_console, transient=True,
+                  disable=as_json or not err_console.is_terminal) as bar:
+        tasks: dict[str, int] = {}
+
+        def progress(label: str, done: int, total: int) -> None:
+            if label not in tasks:
+                tasks[label] = bar.add_task(f"{scenario} ({label.replace('_', ' ')})",
+                                            total=total)
+            bar.update(tasks[label], completed=done, total=total)
+
+        metrics = simulate(scenario, out_dir, mode=mode, config=config, duration=duration,
+                           figures=not no_figures, progress=progress)
+    s = summary(metrics)
+    if as_json:
+        emit_json(s | {"output": out_dir})
+        return
+    t = Table(title=f"{s['scenario']}: {s['description']}")
+    t.add_column("metric")
+    for label in s["runs"]:
+        t.add_column(label.replace("_", " "), justify="right")
+    runs = list(s["runs"].values())
+
+    def row(name: str, get) -> None:
+        t.add_row(name, *[get(r) for r in runs])
+
+    row("cycles", lambda r: str(r["cycles"]))
+    row("stopped", lambda r: r["stopped"] or "no")
+    row("task completed", lambda r: "yes" if r["task_completed"] else "no")
+    row("‖e_p‖ rms / max (m)", lambda r: f"{r['position_error']['rms']:.4f} / "
+        f"{r['position_error']['max']:.4f}")
+    row("‖e_o‖ final", lambda r: _fmt((r["orientation_error"] or {}).get("final"), "", 4))
+    row("waypoints reached", lambda r: (f"{r['waypoints']['reached']}/{r['waypoints']['count']}"
+                                        if "waypoints" in r else "—"))
+    row("min link distance η (m)", lambda r: _fmt((r["min_link_distance"] or {}).get("value")))
+    row("min EE-obstacle distance (m)", lambda r: _fmt(r["min_ee_obstacle_distance"]))
+    row("min surface distance, pybullet (m)", lambda r: _fmt(r["ground_truth_min_distance"]))
+    row("switches", lambda r: str(len(r["switches"])))
+    console.print(t)
+    if "comparison" in s and s["comparison"]["min_link_distance"]:
+        c = s["comparison"]["min_link_distance"]
+        verdict = "[green]larger[/green]" if c["larger_with_avoidance"] else "[red]not larger[/red]"
+        console.print(f"minimum link-obstacle distance with avoidance {c['avoidance']:.3f} m vs "
+                      f"{c['no_avoidance']:.3f} m without: {verdict}")
+    console.print(f"wrote [bold]{out_dir}/metrics.json[/bold]"
+                  + (f" and {len(s['figures'])} figures" if s["figures"] else ""))
+
+
+@click.group("control")
+def control() -> None:
+    """The kinematic controller: field plots and status codes."""
+
+
+@control.command("fields")
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False), required=True,
+              help="Directory for the PNGs.")
+@click.option("--json", "as_json", is_flag=True, help="Print the written paths as JSON.")
+def fields_cmd(output: str, as_json: bool) -> None:
+    """Regenerate Figs. 3.2, 3.3, 3.4, 3.6 and Algorithm I's turn angle."""
+    from hri_tools.control.field_plots import FIGURES, plot_fields
+
+    paths = plot_fields(output)
+    if as_json:
+        emit_json({"figures": [str(p) for p in paths]})
+        return
+    t = Table(title="Field plots")
+    t.add_column("file")
+    t.add_column("shows")
+    for p, (what, _) in zip(paths, FIGURES.values(), strict=True):
+        t.add_row(str(p), what)
+    console.print(t)
+
+
+@control.command("status-codes")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def status_codes_cmd(as_json: bool) -> None:
+    """The per-cycle status flags of the controller."""
+    from hri_tools.control.status import FLAGS, MEANING
+
+    rows = [{"name": f.name.lower(), "value": int(f), "meaning": MEANING[f]}
+            for f in FLAGS if f.name]
+    if as_json:
+        emit_json(rows)
+        return
+    t = Table(title="Controller status flags")
+    for col in ("flag", "value", "meaning"):
+        t.add_column(col)
+    for r in rows:
+        t.add_row(r["name"], str(r["value"]), r["meaning"])
+    console.print(t)
+
+
+COMMANDS: list = [simulate_cmd, control]

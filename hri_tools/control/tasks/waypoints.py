@@ -1,0 +1,71 @@
+"""Point-to-point motion through waypoints (simulations I and II).
+
+Each waypoint is regulated (ṗ_d = 0) until the EE is within ``tol`` of it;
+then the next one becomes the setpoint. The cycle times of the switches are
+recorded in :attr:`Waypoints.reached`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from hri_tools.control.errors import ControlInputError
+from hri_tools.control.tasks.base import Array, Reference, Setpoint
+from hri_tools.control.tasks.regulation import _quat
+
+
+@dataclass(frozen=True)
+class WaypointEvent:
+    """Waypoint ``index`` reached at cycle time ``t`` with position error ``error`` (m)."""
+
+    index: int
+    t: float
+    error: float
+
+
+class Waypoints(Reference):
+    """Regulate each of ``points`` (W, 3) in turn, switching within ``tol`` (m)."""
+
+    tracking = False
+
+    def __init__(self, points: ArrayLike, tol: float = 0.005,
+                 q_d: ArrayLike | None = None) -> None:
+        P = np.asarray(points, dtype=float)
+        if P.ndim != 2 or P.shape[1] != 3 or len(P) == 0 or not np.all(np.isfinite(P)):
+            raise ControlInputError(f"waypoints: expected a non-empty (W, 3) array of finite "
+                                    f"numbers, got shape {P.shape}")
+        if not tol > 0:
+            raise ControlInputError(f"waypoints: tolerance must be > 0, got {tol!r}")
+        self.points = P
+        self.tol = float(tol)
+        self.q_d = _quat(q_d, "waypoints q_d")
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the first waypoint, no events."""
+        self.index = 0
+        self.reached: list[WaypointEvent] = []
+        self.switched = False
+        self._done = False
+
+    @property
+    def done(self) -> bool:
+        """True once the last waypoint has been reached."""
+        return self._done
+
+    def setpoint(self, tau: float, p: Array, quat: Array, t: float) -> Setpoint:
+        """The current waypoint, after switching if ``p`` is within ``tol`` of it."""
+        self.switched = False
+        if not self._done:
+            err = float(np.linalg.norm(self.points[self.index] - p))
+            if err < self.tol:
+                self.reached.append(WaypointEvent(self.index, t, err))
+                self.switched = True
+                if self.index + 1 < len(self.points):
+                    self.index += 1
+                else:
+                    self._done = True
+        return Setpoint(self.points[self.index], np.zeros(3), self.q_d, None)

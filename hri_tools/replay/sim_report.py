@@ -1,0 +1,53 @@
+"""``hri simulate``'s library side: run a scenario with and/or without avoidance,
+write ``metrics.json`` and the figure set."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from hri_tools.atomic import write_text
+from hri_tools.config import Config
+from hri_tools.replay.sim_figures import plot_run_figures
+from hri_tools.replay.sim_metrics import compare, run_metrics
+from hri_tools.replay.simulate import SimulateError, run_scenario
+from hri_tools.sim.scenarios import load_scenario
+
+MODES = ("avoidance", "no_avoidance", "compare")
+
+
+def simulate(scenario: str, out_dir: str | Path, *, mode: str = "avoidance",
+             config: Config | None = None, duration: float | None = None,
+             figures: bool = True,
+             progress: Callable[[str, int, int], None] | None = None) -> dict[str, Any]:
+    """Run ``scenario`` (``mode``: with avoidance, without, or both) and write
+    ``out_dir/metrics.json`` (+ PNGs). Returns the metrics (with the time series)."""
+    if mode not in MODES:
+        raise SimulateError(f"simulate: mode {mode!r} is not one of {', '.join(MODES)}")
+    sc = load_scenario(scenario)
+    flags = {"avoidance": [True], "no_avoidance": [False], "compare": [True, False]}[mode]
+    runs = []
+    for av in flags:
+        label = "avoidance" if av else "no_avoidance"
+        cb = (lambda d, t, label=label: progress(label, d, t)) if progress else None
+        runs.append(run_scenario(sc, avoidance=av, config=config, duration=duration,
+                                 progress=cb))
+    metrics = {"avoidance" if r.avoidance else "no_avoidance": run_metrics(r) for r in runs}
+    out: dict[str, Any] = {"scenario": sc.name, "description": sc.description,
+                           "source": sc.source, "mode": mode, "runs": metrics}
+    if mode == "compare":
+        out["comparison"] = compare(metrics["avoidance"], metrics["no_avoidance"])
+    out_dir = Path(out_dir)
+    out["figures"] = ([p.name for p in plot_run_figures(runs, out_dir)] if figures else [])
+    write_text(out_dir / "metrics.json", json.dumps(out, indent=2, allow_nan=False) + "\n")
+    return out
+
+
+def summary(metrics: dict[str, Any]) -> dict[str, Any]:
+    """``metrics`` without the time series (for ``--json`` and tables)."""
+    out = dict(metrics)
+    out["runs"] = {k: {kk: vv for kk, vv in v.items() if kk != "series"}
+                   for k, v in metrics["runs"].items()}
+    return out

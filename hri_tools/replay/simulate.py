@@ -1,0 +1,162 @@
+"""Table 3.1's simulations: the controller (hri_tools.control) on the pybullet
+plant (hri_tools.sim), 500 Hz, with the scenario's point obstacles.
+
+Each cycle reads the joint state, gives the controller the waist + arm angles
+and the obstacle centres (point obstacles, "perfectly detected" as in the
+dissertation's simulations), and applies u to the plant for one period. The
+run ends at the scenario's duration or when the controller stops (singular
+stop, invalid value).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hri_tools.config import Config
+from hri_tools.control import Circle, Controller, Reference, Regulation, Terms, Waypoints
+from hri_tools.control.record import stack
+from hri_tools.errors import InputError
+from hri_tools.robot import RobotModel, load_robot
+from hri_tools.sim.obstacles import PointObstacle
+from hri_tools.sim.scenarios import Scenario, load_scenario
+from hri_tools.sim.scene import Scene
+
+Array = NDArray[np.float64]
+
+RATE_HZ = 500.0
+TRUTH_EVERY = 25  # ground-truth (pybullet) distances every 25 cycles: 20 Hz
+
+
+class SimulateError(InputError):
+    """A scenario cannot be simulated with the controller (wrong kind, no task)."""
+
+
+@dataclass
+class SimulationRun:
+    """One run: the stacked cycle records (:func:`hri_tools.control.record.stack`),
+    the obstacle centres per cycle (T, K, 3), the ground-truth surface distance
+    (pybullet collision geometry) between the controlled chain's links and the
+    obstacles at 20 Hz, the controller's events, and how it ended."""
+
+    scenario: str
+    avoidance: bool
+    terms: Terms
+    control: str
+    task: dict[str, Any]
+    dt: float
+    records: dict[str, np.ndarray]
+    obstacles: list[str]
+    obstacle_points: Array
+    truth_t: Array
+    truth_min: Array
+    segment_names: tuple[str, ...]
+    segment_radii: Array
+    switches: list[dict[str, float | bool]] = field(default_factory=list)
+    waypoints: list[dict[str, float]] = field(default_factory=list)
+    n_waypoints: int = 0
+    stop: str = ""
+    plant_scaled: int = 0
+
+
+def reference_for(scenario: Scenario) -> Reference:
+    """The controller's task reference from the scenario's ``task`` (§4 of the spec)."""
+    t = scenario.task
+    p0 = scenario.p0
+    if t["type"] == "waypoints":
+        return Waypoints(np.array(t["waypoints"], dtype=float), t.get("tolerance", 0.005))
+    if t["type"] == "circle":
+        if p0 is None:
+            raise SimulateError(f"{scenario.name}: a circle task needs p0 (its start point)")
+        c = t["circle"]
+        center = np.array(c["center"], dtype=float)
+        return Circle(center, c["radius"], c["normal"], c["period"], axis=p0 - center)
+    if p0 is None:
+        raise SimulateError(f"{scenario.name}: a regulation task needs p0")
+    return Regulation(p0)
+
+
+def terms_for(scenario: Scenario, avoidance: bool) -> Terms:
+    """Terms of Table 3.1's row: link repulsion if ``links`` is in the scenario's
+    avoidance list, EE repulsion and Algorithm I if ``ee`` is; with ``avoidance``
+    False neither field. The §3.4 switch is part of the task (the scenario's
+    ``switch_on_obstacle``), the same in both runs, so that a comparison isolates
+    the repulsive fields."""
+    av = scenario.task.get("avoidance", ["links", "ee"]) if avoidance else []
+    return Terms(link_repulsion="links" in av, ee_repulsion="ee" in av,
+                 direction_change="ee" in av,
+                 task_switch=bool(scenario.task.get("switch_on_obstacle", False)))
+
+
+def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
+                 config: Config | None = None, robot: RobotModel | None = None,
+                 duration: float | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> SimulationRun:
+    """Run ``scenario`` (a name or a parsed one) with or without avoidance."""
+    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    config = config if config is not None else Config()
+    robot = robot if robot is not None else load_robot(config.robot)
+    if sc.chain not in robot.chain_names:
+        raise SimulateError(f"{sc.name}: unknown chain {sc.chain!r}")
+    obstacles = sc.build_obstacles()
+    kinds = [type(o).__name__ for o in obstacles if not isinstance(o, PointObstacle)]
+    if kinds:
+        raise SimulateError(f"{sc.name}: only point (sphere) obstacles can be simulated, got "
+                            f"{', '.join(sorted(set(kinds)))}; replay a recorded log instead")
+    cc = config.controller
+    if cc.task != sc.task["control"]:
+        import dataclasses
+
+        cc = dataclasses.replace(cc, task=sc.task["control"])
+    dt = 1.0 / RATE_HZ
+    terms = terms_for(sc, avoidance)
+    ctl = Controller(robot.chain(sc.chain), config.robot.segments, reference_for(sc), cc,
+                     terms)
+    scene = Scene(obstacles, world=sc.world, mode=sc.plant_mode, dt=dt, model=robot,
+                  noise=False, rgb=False)
+    try:
+        scene.reset(sc.q0_vector(robot))
+        idx = robot.chain_indices(sc.chain)
+        chain_links = set(robot.chain(sc.chain).link_names)
+        steps = round((duration if duration is not None else sc.duration) * RATE_HZ)
+        recs, pts, truth_t, truth_min = [], [], [], []
+        plant_scaled = 0
+        for k in range(steps):
+            t = k * dt
+            q = scene.plant.q()
+            P = np.array([T[:3, 3] for T in scene.obstacle_poses()]).reshape(-1, 3)
+            u, rec = ctl.step(q[idx], P, t, dt)
+            recs.append(rec)
+            pts.append(P)
+            if k % TRUTH_EVERY == 0 and len(obstacles):
+                d = scene.closest_distances()
+                rows = [i for i, ln in enumerate(d.links) if ln in chain_links]
+                truth_t.append(t)
+                truth_min.append(float(d.d[rows].min()) if rows else np.inf)
+            if ctl.stopped:
+                break
+            info = scene.step((sc.chain, u))
+            plant_scaled += info.scale < 1.0
+            if progress is not None and (k % 500 == 0 or k == steps - 1):
+                progress(k + 1, steps)
+        if progress is not None:
+            progress(steps, steps)
+    finally:
+        scene.close()
+    ref = ctl.reference
+    return SimulationRun(
+        scenario=sc.name, avoidance=avoidance, terms=terms, control=sc.task["control"],
+        task=dict(sc.task), dt=dt, records=stack(recs), obstacles=[o.name for o in obstacles],
+        obstacle_points=np.array(pts), truth_t=np.array(truth_t),
+        truth_min=np.array(truth_min), segment_names=ctl.links.names,
+        segment_radii=ctl.links.radii.copy(),
+        switches=[{"t": s.t, "tau": s.tau, "regulating": s.regulating, "distance": s.distance}
+                  for s in ctl.switches],
+        waypoints=[{"index": e.index, "t": e.t, "error": e.error}
+                   for e in getattr(ref, "reached", [])],
+        n_waypoints=len(getattr(ref, "points", [])), stop=ctl.stop_message,
+        plant_scaled=int(plant_scaled))

@@ -1,0 +1,45 @@
+"""``hri simulate`` and ``hri control`` through the CLI."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from cli.main import hri
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_simulate_json(tmp_path):
+    r = CliRunner().invoke(hri, ["simulate", "--scenario", "sim1", "--duration", "0.3",
+                                 "--no-figures", "-o", str(tmp_path / "o"), "--json"])
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.output)
+    assert data["scenario"] == "sim1" and set(data["runs"]) == {"avoidance"}
+    assert (tmp_path / "o" / "metrics.json").exists()
+
+
+def _hri(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "cli.main", *args], capture_output=True,
+                          text=True, timeout=120, cwd=ROOT)
+
+
+def test_simulate_bad_input_is_one_line_exit_2(tmp_path):
+    for args in (["--scenario", "nope"], ["--scenario", "sim1", "--compare", "--no-avoidance"],
+                 ["--scenario", "exp1", "--duration", "0.1"]):
+        r = _hri("simulate", *args, "-o", str(tmp_path))
+        assert r.returncode == 2, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_fields_and_status_codes(tmp_path):
+    r = CliRunner().invoke(hri, ["control", "fields", "-o", str(tmp_path), "--json"])
+    assert r.exit_code == 0, r.output
+    assert len(json.loads(r.output)["figures"]) == 5
+    r = CliRunner().invoke(hri, ["control", "status-codes", "--json"])
+    assert r.exit_code == 0
+    assert {row["name"] for row in json.loads(r.output)} >= {"singular_stop", "invalid_value"}

@@ -1,0 +1,89 @@
+"""Table 3.1 simulations on the pybullet plant (short runs): the loop, metrics, figures."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hri_tools.control import Circle, Waypoints
+from hri_tools.replay.sim_metrics import compare, run_metrics
+from hri_tools.replay.sim_report import simulate, summary
+from hri_tools.replay.simulate import reference_for, run_scenario, terms_for
+from hri_tools.sim.scenarios import load_scenario
+
+
+def test_references_and_terms_follow_table_3_1():
+    s1, s3, s5 = (load_scenario(n) for n in ("sim1", "sim3", "sim5"))
+    assert isinstance(reference_for(s1), Waypoints)
+    circle = reference_for(s3)
+    assert isinstance(circle, Circle)
+    assert np.allclose(circle.point(0.0)[0], s3.p0)  # starts at p_0
+    t1 = terms_for(s1, True)
+    assert t1.link_repulsion and t1.ee_repulsion and t1.direction_change
+    t3 = terms_for(s3, True)
+    assert t3.link_repulsion and not t3.ee_repulsion and t3.task_switch
+    off = terms_for(s5, False)
+    assert not (off.link_repulsion or off.ee_repulsion or off.direction_change)
+    assert off.task_switch  # the §3.4 switch belongs to the task, in both runs
+
+
+@pytest.fixture(scope="module")
+def sim1_runs():
+    return [run_scenario("sim1", avoidance=av, duration=1.5) for av in (True, False)]
+
+
+def test_sim1_reaches_the_waypoints_and_avoidance_keeps_links_farther(sim1_runs):
+    a, b = sim1_runs
+    ma, mb = run_metrics(a), run_metrics(b)
+    for m in (ma, mb):
+        assert m["waypoints"]["reached"] == 4 and m["task_completed"] and m["stopped"] is None
+        assert np.all(np.diff(m["waypoints"]["times"]) > 0)
+        assert m["cycles"] == 750
+    c = compare(ma, mb)
+    assert c["min_link_distance"]["larger_with_avoidance"]
+    assert ma["ground_truth_min_distance"] > mb["ground_truth_min_distance"]
+    # the controller saw the obstacles where pybullet has them
+    assert a.obstacle_points.shape == (750, 3, 3)
+
+
+def test_metrics_are_json_and_counts_add_up(sim1_runs):
+    m = run_metrics(sim1_runs[0])
+    text = json.dumps(m, allow_nan=False)
+    assert "series" in json.loads(text)
+    assert m["status_counts"]["link_obstacle"] == m["cycles"]
+    assert len(m["series"]["t"]) == len(m["series"]["position_error"]) == 75
+
+
+def test_circle_switches_to_regulation_and_recovers():
+    run = run_scenario("sim5", avoidance=True, duration=5.6)
+    m = run_metrics(run)
+    sw = m["switches"]
+    assert sw and sw[0]["regulating"] and sw[0]["distance"] < 0.6
+    R = run.records
+    reg = R["regulating"]
+    assert reg.any()
+    k = np.nonzero(reg)[0]
+    assert np.all(R["tau"][k] == R["tau"][k[0]])  # the reference clock pauses
+    assert m["status_counts"]["regulating"] == int(reg.sum())
+
+
+def test_simulate_writes_metrics_and_figures(tmp_path):
+    out = simulate("sim3", tmp_path / "s3", mode="compare", duration=0.4)
+    names = sorted(p.name for p in (tmp_path / "s3").iterdir())
+    assert "metrics.json" in names
+    for fig in ("ee_position.png", "errors.png", "cartesian_control.png", "joint_control.png",
+                "min_distance.png", "trajectory.png"):
+        assert fig in names
+    saved = json.loads((tmp_path / "s3" / "metrics.json").read_text())
+    assert set(saved["runs"]) == {"avoidance", "no_avoidance"}
+    assert "comparison" in saved
+    assert "series" not in summary(out)["runs"]["avoidance"]
+    # same inputs, same bytes
+    simulate("sim3", tmp_path / "again", mode="compare", duration=0.4, figures=False)
+    first = json.loads((tmp_path / "s3" / "metrics.json").read_text())
+    again = json.loads((tmp_path / "again" / "metrics.json").read_text())
+    first.pop("figures")
+    again.pop("figures")
+    assert first == again
