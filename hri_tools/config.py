@@ -164,6 +164,10 @@ class ControllerConfig:
     obstacles: str = field(default="nearest", metadata={"choices": ("nearest", "sum")})
     min_manipulability: float = _f(1e-3, _non_negative, "stop below this w(θ)")
     damping: float = _f(0.0, _non_negative, "damped least squares factor; 0 = off")
+    velocity_limit_scale: float = _f(1.0, _positive, "fraction of the URDF velocity limits")
+    near_limit_margin: float = _f(0.1, _non_negative,
+                                  "half-range fraction that raises NEAR_JOINT_LIMIT")
+    switch_hysteresis: float = _f(0.0, _non_negative, "tracking resumes at ρ + this (m)")
 
 
 @dataclass(frozen=True)

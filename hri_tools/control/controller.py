@@ -65,7 +65,8 @@ _ZERO3.setflags(write=False)
 
 @dataclass(frozen=True)
 class ControllerOptions:
-    """Parameters beyond :class:`ControllerConfig` (candidates for config keys).
+    """Safety and switching parameters; by default taken from the
+    ``controller`` config keys of the same names.
 
     ``velocity_limit_scale``: fraction of the URDF joint velocity limits u may
     reach; ``near_limit_margin``: a joint closer to a limit than this fraction
@@ -92,7 +93,11 @@ class Controller:
         self.chain = chain
         self.config = config if config is not None else ControllerConfig()
         self.terms = terms if terms is not None else Terms()
-        self.options = options if options is not None else ControllerOptions()
+        if options is None:
+            cc = config if config is not None else ControllerConfig()
+            options = ControllerOptions(cc.velocity_limit_scale, cc.near_limit_margin,
+                                        cc.switch_hysteresis)
+        self.options = options
         if not self.options.velocity_limit_scale > 0:
             raise ControlInputError("controller: velocity_limit_scale must be > 0")
         c = self.config

@@ -6,6 +6,8 @@ Arrays have shape (4,): ``[q_s, q_vx, q_vy, q_vz]``. The product is Hamilton's
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -47,29 +49,29 @@ def from_matrix(R: ArrayLike) -> Array:
     the off-diagonal terms, so every component keeps full precision.
     """
     R = np.asarray(R, dtype=float)
-    t = np.trace(R)
-    d = np.array([t, R[0, 0], R[1, 1], R[2, 2]])
-    # 4 q_i² for i = s, x, y, z: (B.5)-(B.6) before the square root.
-    k = int(np.argmax([t, 2 * d[1] - t, 2 * d[2] - t, 2 * d[3] - t]))
+    (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = R[:3, :3].tolist()
+    t = r11 + r22 + r33
+    # 4 q_i² − 1 for i = s, x, y, z: (B.5)-(B.6) before the square root.
+    k, big = 0, t
+    for i, c in enumerate((2 * r11 - t, 2 * r22 - t, 2 * r33 - t), 1):
+        if c > big:
+            k, big = i, c
     if k == 0:
-        s = 2.0 * np.sqrt(max(1.0 + t, 0.0))
-        q = np.array([s / 4.0, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
-                      (R[1, 0] - R[0, 1]) / s])
+        s = 2.0 * math.sqrt(max(1.0 + t, 0.0))
+        q = (s / 4.0, (r32 - r23) / s, (r13 - r31) / s, (r21 - r12) / s)
     elif k == 1:
-        s = 2.0 * np.sqrt(max(1.0 + R[0, 0] - R[1, 1] - R[2, 2], 0.0))
-        q = np.array([(R[2, 1] - R[1, 2]) / s, s / 4.0, (R[0, 1] + R[1, 0]) / s,
-                      (R[0, 2] + R[2, 0]) / s])
+        s = 2.0 * math.sqrt(max(1.0 + r11 - r22 - r33, 0.0))
+        q = ((r32 - r23) / s, s / 4.0, (r12 + r21) / s, (r13 + r31) / s)
     elif k == 2:
-        s = 2.0 * np.sqrt(max(1.0 + R[1, 1] - R[0, 0] - R[2, 2], 0.0))
-        q = np.array([(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, s / 4.0,
-                      (R[1, 2] + R[2, 1]) / s])
+        s = 2.0 * math.sqrt(max(1.0 + r22 - r11 - r33, 0.0))
+        q = ((r13 - r31) / s, (r12 + r21) / s, s / 4.0, (r23 + r32) / s)
     else:
-        s = 2.0 * np.sqrt(max(1.0 + R[2, 2] - R[0, 0] - R[1, 1], 0.0))
-        q = np.array([(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s,
-                      (R[1, 2] + R[2, 1]) / s, s / 4.0])
+        s = 2.0 * math.sqrt(max(1.0 + r33 - r11 - r22, 0.0))
+        q = ((r21 - r12) / s, (r13 + r31) / s, (r23 + r32) / s, s / 4.0)
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     if q[0] < 0.0:
-        q = -q
-    return q / np.linalg.norm(q)
+        n = -n
+    return np.array([q[0] / n, q[1] / n, q[2] / n, q[3] / n])
 
 
 def inverse(q: ArrayLike) -> Array:
@@ -94,13 +96,16 @@ def orientation_error(q_d: ArrayLike, q: ArrayLike) -> Array:
     sign of e_q is taken so that e_qs ≥ 0 (the shorter rotation), so q and −q
     (and q_d and −q_d) give the same error.
     """
-    q_d = np.asarray(q_d, dtype=float)
-    q = np.asarray(q, dtype=float)
-    qs, qv = q[0], q[1:]
-    qsd, qvd = q_d[0], q_d[1:]
-    e_qs = qsd * qs + qvd @ qv
-    e_qv = qs * qvd - qsd * qv - np.cross(qvd, qv)
-    return -e_qv if e_qs < 0.0 else e_qv
+    sd, xd, yd, zd = np.asarray(q_d, dtype=float).tolist()
+    s, x, y, z = np.asarray(q, dtype=float).tolist()
+    e_qs = sd * s + xd * x + yd * y + zd * z
+    # q_s q_vd − q_sd q_v − q_vd × q_v, written out (this runs every control cycle)
+    ex = s * xd - sd * x - (yd * z - zd * y)
+    ey = s * yd - sd * y - (zd * x - xd * z)
+    ez = s * zd - sd * z - (xd * y - yd * x)
+    if e_qs < 0.0:
+        return np.array([-ex, -ey, -ez])
+    return np.array([ex, ey, ez])
 
 
 def angle_between(a: ArrayLike, b: ArrayLike) -> float:
