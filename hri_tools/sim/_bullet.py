@@ -1,0 +1,82 @@
+"""A pybullet DIRECT client with the engine's console chatter silenced.
+
+pybullet prints from C (its build time on import, ``argv[0]=`` on connect,
+warnings while loading a URDF) straight to file descriptors 1 and 2, which
+would corrupt ``--json`` output. Those calls run with both descriptors sent to
+``/dev/null``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from collections.abc import Iterator
+from types import ModuleType
+from typing import Any
+
+_PB: ModuleType | None = None
+
+
+@contextlib.contextmanager
+def quiet() -> Iterator[None]:
+    """Send file descriptors 1 and 2 to ``/dev/null`` for the duration."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    saved = []
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+    except OSError:  # pragma: no cover
+        yield
+        return
+    try:
+        for fd in (1, 2):
+            try:
+                saved.append((fd, os.dup(fd)))
+                os.dup2(devnull, fd)
+            except OSError:  # pragma: no cover - descriptor not open
+                pass
+        yield
+    finally:
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(devnull)
+
+
+def pybullet() -> ModuleType:
+    """The ``pybullet`` module, imported quietly once."""
+    global _PB
+    if _PB is None:
+        with quiet():
+            import pybullet as pb
+        _PB = pb
+    return _PB
+
+
+class Bullet:
+    """One pybullet physics server in DIRECT mode (no window)."""
+
+    def __init__(self) -> None:
+        self.p = pybullet()
+        with quiet():
+            self.cid: int = self.p.connect(self.p.DIRECT)
+        if self.cid < 0:  # pragma: no cover
+            from hri_tools.sim.errors import SimError
+
+            raise SimError("pybullet: could not start a DIRECT physics server")
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> Any:
+        """``pybullet.<name>(*args, **kwargs)`` on this server."""
+        return getattr(self.p, name)(*args, physicsClientId=self.cid, **kwargs)
+
+    def close(self) -> None:
+        """Disconnect (idempotent)."""
+        if self.cid >= 0:
+            with contextlib.suppress(Exception):
+                self.p.disconnect(physicsClientId=self.cid)
+            self.cid = -1
+
+    def __del__(self) -> None:
+        self.close()

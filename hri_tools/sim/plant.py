@@ -1,0 +1,302 @@
+"""The robot plant: the DIA10 stand-in in pybullet, driven by joint velocity commands.
+
+Two modes:
+
+- ``"inner_loop"`` (default): the high-gain joint velocity loop of Fig. 3.1. Each
+  500 Hz cycle the loop asks for the joint acceleration ``K (u − θ̇)`` and the
+  driver produces it by inverse dynamics (gravity, Coriolis and inertia
+  included, ``calculateInverseDynamics``); pybullet's forward dynamics then
+  integrates the torques. With ``K·dt = α ≤ 1`` the joint velocity follows
+  ``θ̇_{k+1} = (1 − α) θ̇_k + α u_k``: it settles on ``u`` geometrically, without
+  overshoot, so that ``θ̇ ≈ u`` as (3.1) assumes.
+- ``"kinematic"``: the plant of (3.1) integrated exactly, ``θ_{k+1} = θ_k + u_k dt``.
+
+Limits are enforced as the robot controller would: a command over a velocity
+limit is scaled as a whole (its direction kept); a joint is never commanded past
+a position limit, and one that still reaches it is held there at zero velocity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hri_tools.robot import URDF_PATH, RobotModel, load_robot
+from hri_tools.sim._bullet import Bullet, quiet
+from hri_tools.sim.errors import CommandError, SimError
+
+Array = NDArray[np.float64]
+
+MODES = ("inner_loop", "kinematic")
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one plant step did: the command actually applied (after the limits),
+    whether it was scaled to the velocity limits, and which joints were stopped at
+    a position limit."""
+
+    u: Array
+    scale: float
+    stopped: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Distances:
+    """Ground-truth distances (m) from each robot link with collision geometry
+    to each obstacle, ``d[i, k]`` (negative when penetrating, ``inf`` beyond the
+    query range), with the closest points in the base frame."""
+
+    links: tuple[str, ...]
+    obstacles: tuple[str, ...]
+    d: Array
+    on_robot: Array
+    on_obstacle: Array
+
+    def minimum(self) -> Array:
+        """Per obstacle: the distance to the nearest link."""
+        if self.d.size == 0:
+            return np.full(len(self.obstacles), np.inf)
+        return self.d.min(axis=0)
+
+
+def limit_command(u: Array, q: Array, qdot: Array, lower: Array, upper: Array,
+                  vmax: Array, dt: float, alpha: float) -> tuple[Array, float, Array]:
+    """Velocity and position limits on a joint velocity command.
+
+    The whole ``u`` is scaled by ``s = min(1, min_i vmax_i/|u_i|)``; then each
+    joint's command is bounded so that its next position, with the velocity
+    response ``θ̇' = (1 − α) θ̇ + α u``, stays inside ``[lower, upper]``. Returns
+    the command, ``s`` and a mask of the joints whose command was cut.
+    """
+    mag = np.abs(u)
+    over = mag > vmax
+    scale = float(np.min(vmax[over] / mag[over])) if np.any(over) else 1.0
+    u = u * scale
+    hi = ((upper - q) / dt - (1.0 - alpha) * qdot) / alpha
+    lo = ((lower - q) / dt - (1.0 - alpha) * qdot) / alpha
+    hi = np.maximum(hi, -vmax)
+    lo = np.minimum(lo, vmax)
+    cut = (u > hi) | (u < lo)
+    return np.clip(u, lo, hi), scale, cut
+
+
+class Plant:
+    """The stand-in robot in a pybullet DIRECT server (fixed base, gravity on).
+
+    ``dt`` is the control period (default 1/500 s, the DIA10's inner loop rate);
+    ``gain`` the inner velocity loop's K (1/s, ``gain·dt ≤ 1``). ``seed`` and
+    ``encoder_noise`` (rad, standard deviation) make :meth:`measure` noisy; the
+    true state is always :meth:`q` / :meth:`qdot`.
+    """
+
+    def __init__(self, mode: str = "inner_loop", dt: float = 1.0 / 500.0,
+                 seed: int | None = None, *, model: RobotModel | None = None,
+                 gain: float = 250.0, encoder_noise: float = 0.0,
+                 bullet: Bullet | None = None) -> None:
+        if mode not in MODES:
+            raise CommandError(f"plant mode {mode!r} is not one of {', '.join(MODES)}")
+        if not dt > 0:
+            raise CommandError(f"plant dt must be positive, got {dt!r}")
+        if mode == "inner_loop" and not 0 < gain * dt <= 1.0:
+            raise CommandError(f"inner loop gain {gain} 1/s with dt {dt} s: gain·dt must be "
+                               "in (0, 1]")
+        self.mode = mode
+        self.dt = float(dt)
+        self.dt_ns = round(dt * 1e9)
+        self.gain = float(gain)
+        self.alpha = 1.0 if mode == "kinematic" else self.gain * self.dt
+        self.encoder_noise = float(encoder_noise)
+        self._rng = np.random.default_rng(seed)
+        self.model = model if model is not None else load_robot()
+        self.bullet = bullet if bullet is not None else Bullet()
+        p, cid = self.bullet.p, self.bullet.cid
+        self._p, self._cid = p, cid
+        urdf = self.model.config.urdf or str(URDF_PATH)
+        with quiet():
+            self.body = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
+        if self.body < 0:  # pragma: no cover
+            raise SimError(f"pybullet could not load {urdf}")
+        p.setGravity(0, 0, -9.81, physicsClientId=cid)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=1, physicsClientId=cid)
+        self._map_links()
+        for i in range(-1, p.getNumJoints(self.body, physicsClientId=cid)):
+            p.changeDynamics(self.body, i, linearDamping=0.0, angularDamping=0.0,
+                             jointDamping=0.0, physicsClientId=cid)
+        # the inner loop commands torques: switch pybullet's default joint motors off
+        p.setJointMotorControlArray(self.body, self._idx, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * self.model.n, physicsClientId=cid)
+        self._obstacles: list[tuple[str, list[int]]] = []
+        self._q = np.zeros(self.model.n)
+        self._qdot = np.zeros(self.model.n)
+        self.steps = 0
+        self.reset(np.zeros(self.model.n))
+
+    # ------------------------------------------------------------------ set-up
+    def _map_links(self) -> None:
+        """pybullet link index ↔ URDF link name; joint index per model joint."""
+        p, cid = self._p, self._cid
+        base = p.getBodyInfo(self.body, physicsClientId=cid)[0].decode()
+        self.link_index: dict[str, int] = {base: -1}
+        joint_index: dict[str, int] = {}
+        for i in range(p.getNumJoints(self.body, physicsClientId=cid)):
+            info = p.getJointInfo(self.body, i, physicsClientId=cid)
+            joint_index[info[1].decode()] = i
+            self.link_index[info[12].decode()] = i
+        missing = [n for n in self.model.joint_names if n not in joint_index]
+        if missing:
+            raise SimError(f"pybullet body lacks joints {', '.join(missing)}")
+        self._idx = [joint_index[n] for n in self.model.joint_names]
+        unknown = [n for n in self.link_index if n not in self.model.links]
+        if unknown:  # pragma: no cover
+            raise SimError(f"pybullet body has links the model lacks: {', '.join(unknown)}")
+        self.link_name = {i: n for n, i in self.link_index.items()}
+        colliding = {-1 if d[1] == -1 else d[1] for d in
+                     p.getCollisionShapeData(self.body, -1, physicsClientId=cid)}
+        for i in range(p.getNumJoints(self.body, physicsClientId=cid)):
+            if p.getCollisionShapeData(self.body, i, physicsClientId=cid):
+                colliding.add(i)
+        self.collision_links: tuple[str, ...] = tuple(
+            n for n in self.model.links if self.link_index[n] in colliding)
+
+    def link_label(self, name: str) -> int:
+        """Ground-truth label of robot link ``name``: its index in ``model.links`` + 1."""
+        return self.model.links.index(name) + 1
+
+    def add_obstacle(self, name: str, bodies: list[int]) -> None:
+        """Register pybullet bodies forming obstacle ``name`` (for :meth:`closest_distances`)."""
+        self._obstacles.append((name, list(bodies)))
+
+    @property
+    def obstacle_names(self) -> tuple[str, ...]:
+        """Registered obstacles, in order."""
+        return tuple(n for n, _ in self._obstacles)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def t(self) -> float:
+        """Simulated time (s)."""
+        return self.steps * self.dt
+
+    @property
+    def t_ns(self) -> int:
+        """Simulated time (integer ns, exact)."""
+        return self.steps * self.dt_ns
+
+    def q(self) -> Array:
+        """Joint positions (15, rad), in ``model.joint_names`` order."""
+        return self._q.copy()
+
+    def qdot(self) -> Array:
+        """Joint velocities (15, rad/s)."""
+        return self._qdot.copy()
+
+    def measure(self) -> tuple[Array, Array]:
+        """Joint positions as the encoders report them (plus ``encoder_noise``) and velocities."""
+        q = self._q.copy()
+        if self.encoder_noise > 0:
+            q += self._rng.normal(0.0, self.encoder_noise, q.shape)
+        return q, self._qdot.copy()
+
+    def reset(self, q: ArrayLike, qdot: ArrayLike | None = None, t: float = 0.0) -> None:
+        """Put the robot at ``q`` (15) with velocity ``qdot`` (default 0) and set the clock."""
+        q = self.model.check_q(q)
+        bad = [n for n, v, lo, hi in zip(self.model.joint_names, q, self.model.lower,
+                                         self.model.upper, strict=True) if not lo <= v <= hi]
+        if bad:
+            raise CommandError(f"start configuration outside the limits of {', '.join(bad)}")
+        qd = np.zeros_like(q) if qdot is None else self.model.check_q(qdot)
+        self._write_state(q, qd)
+        self.steps = round(t / self.dt)
+
+    def _write_state(self, q: Array, qd: Array) -> None:
+        p, cid = self._p, self._cid
+        for k, j in enumerate(self._idx):
+            p.resetJointState(self.body, j, float(q[k]), float(qd[k]), physicsClientId=cid)
+        self._q = q.astype(float).copy()
+        self._qdot = qd.astype(float).copy()
+
+    def _read_state(self) -> None:
+        states = self._p.getJointStates(self.body, self._idx, physicsClientId=self._cid)
+        self._q = np.array([s[0] for s in states])
+        self._qdot = np.array([s[1] for s in states])
+
+    # ------------------------------------------------------------------ stepping
+    def full_command(self, u: ArrayLike | tuple[str, ArrayLike]) -> Array:
+        """A 15-vector from ``u`` (15) or ``(chain, u_chain)`` (other joints get 0)."""
+        if isinstance(u, tuple):
+            chain, uc = u
+            idx = self.model.chain_indices(chain)
+            uc = np.asarray(uc, dtype=float).reshape(-1)
+            if uc.shape[0] != idx.shape[0]:
+                raise CommandError(f"command for chain {chain}: expected {idx.shape[0]} values, "
+                                   f"got {uc.shape[0]}")
+            full = np.zeros(self.model.n)
+            full[idx] = uc
+        else:
+            full = np.asarray(u, dtype=float).reshape(-1)
+            if full.shape[0] != self.model.n:
+                raise CommandError(f"command: expected {self.model.n} joint velocities, got "
+                                   f"{full.shape[0]}")
+        if not np.all(np.isfinite(full)):
+            raise CommandError("command: joint velocities must be finite")
+        return full
+
+    def step(self, u: ArrayLike | tuple[str, ArrayLike]) -> StepInfo:
+        """Apply joint velocity command ``u`` for one period ``dt``, eq. (3.1)."""
+        m = self.model
+        u_cmd, scale, cut = limit_command(self.full_command(u), self._q, self._qdot, m.lower,
+                                          m.upper, m.velocity, self.dt, self.alpha)
+        if self.mode == "kinematic":
+            q = self._q + u_cmd * self.dt
+            qd = u_cmd.copy()
+            q_clamped = np.clip(q, m.lower, m.upper)
+            hit = q_clamped != q
+            qd[hit] = 0.0
+            self._write_state(q_clamped, qd)
+        else:
+            p, cid = self._p, self._cid
+            acc = self.gain * (u_cmd - self._qdot)
+            tau = p.calculateInverseDynamics(self.body, self._q.tolist(), self._qdot.tolist(),
+                                             acc.tolist(), physicsClientId=cid)
+            p.setJointMotorControlArray(self.body, self._idx, p.TORQUE_CONTROL,
+                                        forces=list(tau), physicsClientId=cid)
+            p.stepSimulation(physicsClientId=cid)
+            self._read_state()
+            q_clamped = np.clip(self._q, m.lower, m.upper)
+            hit = q_clamped != self._q
+            speeding = np.abs(self._qdot) > m.velocity
+            if np.any(hit) or np.any(speeding):
+                qd = np.clip(self._qdot, -m.velocity, m.velocity)
+                qd[hit] = 0.0
+                self._write_state(q_clamped, qd)
+        self.steps += 1
+        stopped = tuple(n for n, c, h in zip(m.joint_names, cut, hit, strict=True) if c or h)
+        return StepInfo(u_cmd, scale, stopped)
+
+    # ------------------------------------------------------------------ distances
+    def closest_distances(self, max_distance: float = 5.0) -> Distances:
+        """Distance from every colliding robot link to every registered obstacle
+        (pybullet ``getClosestPoints`` on the collision geometry)."""
+        p, cid = self._p, self._cid
+        links = self.collision_links
+        row = {self.link_index[n]: i for i, n in enumerate(links)}
+        K = len(self._obstacles)
+        d = np.full((len(links), K), np.inf)
+        pa = np.full((len(links), K, 3), np.nan)
+        pb = np.full((len(links), K, 3), np.nan)
+        for k, (_, bodies) in enumerate(self._obstacles):
+            for body in bodies:
+                for c in p.getClosestPoints(self.body, body, max_distance, physicsClientId=cid):
+                    i = row.get(c[3])
+                    if i is not None and c[8] < d[i, k]:
+                        d[i, k] = c[8]
+                        pa[i, k] = c[5]
+                        pb[i, k] = c[6]
+        return Distances(links, self.obstacle_names, d, pa, pb)
+
+    def close(self) -> None:
+        """Shut the physics server down."""
+        self.bullet.close()

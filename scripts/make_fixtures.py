@@ -1,0 +1,138 @@
+#!/usr/bin/env python
+"""Regenerate every fixture log in ``fixtures/`` from the bundled scenarios.
+
+    .venv/bin/python scripts/make_fixtures.py            # all fixtures
+    .venv/bin/python scripts/make_fixtures.py --check    # regenerate in a temp dir, compare
+    .venv/bin/python scripts/make_fixtures.py --doc-images  # also docs/img/simulation_*.png
+
+Each fixture is ``hri record`` of one scenario at 320x240 with RGB, a fixed seed
+and duration (the table below), so the same code gives the same messages; the
+test ``tests/sim/test_sim_fixtures.py`` checks one of them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from hri_tools.sim.record import record  # noqa: E402
+
+#: file name → (scenario, duration in s or None for the scenario's, seed)
+FIXTURES: dict[str, tuple[str, float | None, int]] = {
+    "calibration.mcap": ("calibration", None, 0),       # 10 target poses, pauses
+    "operator_approach.mcap": ("exp3", 4.0, 0),         # operator walks up to the moving arm
+    "static_obstacles.mcap": ("sim1", 3.0, 0),          # static (and one moving) point obstacles
+}
+
+
+def make(name: str, out_dir: Path) -> Path:
+    """Record fixture ``name`` into ``out_dir``; returns its path."""
+    scenario, duration, seed = FIXTURES[name]
+    result = record(scenario, out_dir / name, duration=duration, resolution=(320, 240),
+                    seed=seed, rgb=True)
+    return result.path
+
+
+def messages(path: Path) -> list[tuple[str, int, bytes]]:
+    """(topic, log time, payload) of every message, in file order."""
+    from hri_tools.logs.reader import LogReader
+
+    with LogReader(path) as r:
+        return [(info.topic, m.log_time, bytes(m.data)) for info, m in r.messages()]
+
+
+def doc_images(fixture: Path, out_dir: Path, t: float = 3.0) -> list[Path]:
+    """Depth, RGB and label PNGs of the frame nearest ``t`` s of ``fixture``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import json
+
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from hri_tools.atomic import atomic_path
+    from hri_tools.logs import schemas as sch
+    from hri_tools.logs.reader import LogReader
+
+    with LogReader(fixture) as r:
+        def pick(topic: str) -> np.ndarray:
+            best = min(r.images(topic), key=lambda f: abs(f.stamp_ns / 1e9 - t))
+            return best.array.copy()
+
+        depth, rgb, labels = pick(sch.DEPTH_TOPIC), pick(sch.RGB_TOPIC), pick(sch.GT_LABELS_TOPIC)
+        names = json.loads(r.hri_metadata["labels"])
+    out = []
+    figs = {
+        "simulation_depth.png": ("depth (mm, 0 = no reading)", depth),
+        "simulation_rgb.png": ("RGB", rgb),
+        "simulation_labels.png": ("ground-truth labels", labels),
+    }
+    for fname, (title, img) in figs.items():
+        fig, ax = plt.subplots(figsize=(6.4, 5.0), dpi=100)
+        if img.ndim == 3:
+            ax.imshow(img)
+        elif fname == "simulation_labels.png":
+            shown = sorted(int(v) for v in np.unique(img))
+            lut = {v: i for i, v in enumerate(shown)}
+            idx = np.vectorize(lut.get)(img)
+            im = ax.imshow(idx, cmap="tab20", vmin=-0.5, vmax=len(shown) - 0.5,
+                           interpolation="nearest")
+            cb = fig.colorbar(im, ax=ax, ticks=range(len(shown)), fraction=0.046)
+            cb.ax.set_yticklabels([names.get(str(v), "background") if v else "background"
+                                   for v in shown], fontsize=6)
+        else:
+            masked = np.ma.masked_equal(img, 0)
+            cmap = plt.get_cmap("viridis").copy()
+            cmap.set_bad("black")
+            im = ax.imshow(masked, cmap=cmap, vmin=400, vmax=4000, interpolation="nearest")
+            fig.colorbar(im, ax=ax, fraction=0.046)
+        ax.set_title(f"{fixture.name}, t = {t:g} s: {title}", fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        fig.tight_layout()
+        target = out_dir / fname
+        with atomic_path(target, suffix=".png") as tmp:
+            fig.savefig(tmp, format="png", metadata={"Software": None})
+        plt.close(fig)
+        out.append(target)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "fixtures", help="output directory")
+    ap.add_argument("--only", choices=sorted(FIXTURES), action="append",
+                    help="only this fixture (repeatable)")
+    ap.add_argument("--check", action="store_true",
+                    help="regenerate into a temporary directory and compare with --out")
+    ap.add_argument("--doc-images", action="store_true",
+                    help="then write docs/img/simulation_{depth,rgb,labels}.png from a fixture")
+    args = ap.parse_args(argv)
+    names = args.only or list(FIXTURES)
+    if not args.check:
+        for name in names:
+            path = make(name, args.out)
+            print(f"{path}: {path.stat().st_size / 1e6:.2f} MB")
+        if args.doc_images:
+            for p in doc_images(args.out / "operator_approach.mcap", ROOT / "docs" / "img"):
+                print(p)
+        return 0
+    failed = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            new = make(name, Path(tmp))
+            same = messages(new) == messages(args.out / name)
+            failed += not same
+            print(f"{name}: {'same messages' if same else 'DIFFERENT'}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

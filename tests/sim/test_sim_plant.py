@@ -1,0 +1,114 @@
+"""The plant: velocity tracking through the inner loop, limits, distances."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hri_tools.sim.errors import CommandError
+from hri_tools.sim.obstacles import make_body
+from hri_tools.sim.plant import Plant, limit_command
+from hri_tools.sim.scenarios import load_scenario
+
+
+@pytest.fixture(scope="module")
+def q0(robot):
+    return load_scenario("sim1").q0_vector(robot)
+
+
+def test_inner_loop_tracks_a_commanded_velocity_within_1_percent(robot, q0):
+    plant = Plant("inner_loop")
+    plant.reset(q0)
+    u = np.zeros(15)
+    u[:8] = [0.1, 0.2, -0.15, 0.1, 0.3, -0.2, 0.25, 0.5]
+    errors = []
+    for _ in range(100):
+        plant.step(("arm_left", u[:8]))
+        qd = plant.qdot()
+        errors.append(np.max(np.abs(qd[:8] - u[:8]) / np.abs(u[:8])))
+        assert np.abs(qd[8:]).max() < 1e-6  # the uncommanded arm holds still
+    # first-order settling: error (1 − K dt)^k; settled (< 1%) after 7 steps = 14 ms
+    assert errors[0] > 0.3
+    assert max(errors[10:]) < 0.01
+    # positions integrate the measured velocity (pybullet's dynamics, not kinematics)
+    q_prev = plant.q()
+    plant.step(u)
+    np.testing.assert_allclose(plant.q() - q_prev, plant.qdot() * plant.dt, atol=1e-9)
+    plant.close()
+
+
+def test_kinematic_mode_integrates_3_1_exactly(q0):
+    plant = Plant("kinematic")
+    plant.reset(q0)
+    u = np.linspace(-0.3, 0.3, 15)
+    for _ in range(50):
+        plant.step(u)
+    np.testing.assert_allclose(plant.q(), q0 + 50 * plant.dt * u, atol=1e-12)
+    np.testing.assert_allclose(plant.qdot(), u)
+    assert plant.t_ns == 50 * 2_000_000
+    plant.close()
+
+
+def test_velocity_scaling_keeps_the_direction():
+    lo, hi, vmax = -np.ones(3) * 3, np.ones(3) * 3, np.array([1.0, 2.0, 4.0])
+    u, s, cut = limit_command(np.array([3.0, 2.0, -2.0]), np.zeros(3), np.zeros(3), lo, hi,
+                              vmax, 0.002, 1.0)
+    assert s == pytest.approx(1 / 3)
+    np.testing.assert_allclose(u, [1.0, 2 / 3, -2 / 3])
+    assert not cut.any()
+
+
+@pytest.mark.parametrize("mode", ["inner_loop", "kinematic"])
+def test_limits_are_never_exceeded(robot, mode, rng):
+    plant = Plant(mode)
+    closest = np.inf
+    for trial in range(8):
+        q = rng.uniform(0.9 * robot.lower, 0.9 * robot.upper)
+        plant.reset(q)
+        u = np.zeros(15)
+        for k in range(500):
+            if k % 100 == 0:  # new random command, up to 3× the velocity limits
+                u = rng.uniform(-3, 3, 15) * robot.velocity
+            info = plant.step(u)
+            q, qd = plant.q(), plant.qdot()
+            assert (q >= robot.lower).all() and (q <= robot.upper).all(), (trial, k)
+            assert (np.abs(qd) <= robot.velocity * (1 + 1e-9)).all(), (trial, k)
+            assert (np.abs(info.u) <= robot.velocity * (1 + 1e-12)).all()
+            closest = min(closest, float(np.minimum(q - robot.lower, robot.upper - q).min()))
+    # commands this large push joints onto their limits: they stop there
+    assert closest < 1e-9
+    plant.close()
+
+
+def test_closest_distances_match_geometry(robot):
+    plant = Plant("kinematic")
+    plant.reset(np.zeros(15))
+    # the pedestal is a 0.26 × 0.26 × 0.9 m box on the floor at the origin
+    body = make_body(plant.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
+                     np.array([0.5, 0.0, 0.5]))
+    plant.add_obstacle("ball", [body])
+    d = plant.closest_distances()
+    i = d.links.index("base_link")
+    assert d.d[i, 0] == pytest.approx(0.5 - 0.13 - 0.05, abs=1e-6)
+    np.testing.assert_allclose(d.on_robot[i, 0], [0.13, 0.0, 0.5], atol=1e-6)
+    assert d.minimum()[0] == pytest.approx(d.d[:, 0].min())
+    # links without geometry (frames) are not listed; the arm links are
+    assert "arm_left_tool_tip" not in d.links and "arm_left_link_4_u" in d.links
+    plant.close()
+
+
+def test_bad_commands_are_one_line_errors(q0):
+    plant = Plant("kinematic")
+    with pytest.raises(CommandError, match="expected 15 joint velocities, got 3"):
+        plant.step(np.zeros(3))
+    with pytest.raises(CommandError, match="chain arm_left: expected 8 values"):
+        plant.step(("arm_left", np.zeros(7)))
+    with pytest.raises(CommandError, match="finite"):
+        plant.step(np.full(15, np.nan))
+    with pytest.raises(CommandError, match="outside the limits of torso_joint_b1"):
+        plant.reset(np.r_[4.0, np.zeros(14)])
+    with pytest.raises(CommandError, match="not one of"):
+        Plant("dynamic")
+    with pytest.raises(CommandError, match="gain"):
+        Plant("inner_loop", dt=0.01, gain=250.0)
+    plant.close()
