@@ -1,6 +1,6 @@
 """Calibration solve time for 10, 100 and 1000 observations, per solver, with peers.
 
-Usage: .venv/bin/python benchmarks/bench_calibration.py [--smoke] [--repeats R]
+Usage: .venv/bin/python benchmarks/bench_calibration.py [--smoke] [--repeats R] [--log LOG]
 
 Data: the §4.1.1 geometry (camera at [0.2, −2, 1] m looking along +y), points in
 the workspace box, Gaussian noise along the ray 6 mm and across it 1.5 mm, 10%
@@ -9,6 +9,11 @@ of the observations replaced by wrong detections (0.3 m off). Peers: scipy's
 ``scipy.optimize.least_squares`` (trust-region, Cauchy loss on the same whitened
 residuals, from the closed form). The table gives ms per solve (median of R) and
 the position error to the truth (mm) as an agreement check.
+
+``--log LOG`` (e.g. fixtures/calibration.mcap) adds a second table: the time to turn
+a calibration log into observations (read + detect + depth fits + FK), next to a
+bare ``LogReader.images`` pass over the same RGB and depth topics (the peer: decoding
+alone), median of R.
 """
 
 from __future__ import annotations
@@ -77,10 +82,41 @@ def _time(fn: Callable[[], tuple[np.ndarray, np.ndarray]], repeats: int
     return statistics.median(runs) * 1e3, float(np.linalg.norm(p - P_TRUE)) * 1e3
 
 
+def bench_log(path: str, repeats: int) -> None:
+    """Seconds to read a calibration log into observations, with a decode-only peer."""
+    from hri_tools.calibration.log_source import observations_from_log
+    from hri_tools.logs import LogReader
+    from hri_tools.logs import schemas as sch
+    from hri_tools.robot import load_robot
+
+    robot = load_robot()
+
+    def decode_only() -> int:
+        with LogReader(path) as r:
+            return sum(1 for t in (sch.RGB_TOPIC, sch.DEPTH_TOPIC) if t in r.topics
+                       for _ in r.images(t))
+
+    def observations() -> int:
+        return observations_from_log(path, robot).usable
+
+    print(f"\n# calibration log {path}: seconds per run (median of {repeats})")
+    print(f"| {'stage':<40} | {'s':>8} | {'frames':>7} |")
+    print(f"| {'-' * 40} | {'-' * 7}: | {'-' * 6}: |")
+    for name, fn in (("LogReader.images, RGB + depth (peer)", decode_only),
+                     ("observations_from_log (default: depth)", observations)):
+        runs, n = [], 0
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            n = fn()
+            runs.append(time.perf_counter() - t0)
+        print(f"| {name:<40} | {statistics.median(runs):8.3f} | {n:7d} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--smoke", action="store_true", help="tiny run for CI")
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--log", default=None, help="also time reading this calibration log")
     args = ap.parse_args()
     sizes, repeats = ((10, 100), 2) if args.smoke else ((10, 100, 1000), args.repeats)
 
@@ -108,6 +144,8 @@ def main() -> None:
             ms, err = _time(lambda fn=fn, obs=obs: fn(obs), repeats)
             cells.append(f"{ms:8.2f} ({err:6.1f})")
         print(f"| {name:<28} | " + " | ".join(f"{c:>18}" for c in cells) + " |")
+    if args.log:
+        bench_log(args.log, 1 if args.smoke else min(args.repeats, 3))
 
 
 if __name__ == "__main__":

@@ -15,16 +15,20 @@ from cli.common import console, emit_json, err_console, parse_floats
 from hri_tools import config as cfg
 from hri_tools.atomic import write_bytes
 from hri_tools.calibration import extrinsics as ext_mod
-from hri_tools.calibration import plots, protocol
-from hri_tools.calibration.covariance import sigmas
+from hri_tools.calibration import plots, protocol, report
 from hri_tools.calibration.depth_models import AreaReference
 from hri_tools.calibration.errors import CalibrationError
+from hri_tools.calibration.evaluation import TruthError, compare
+from hri_tools.calibration.log_source import LogObservations, LogOptions, observations_from_log
 from hri_tools.calibration.noise import NoiseModel
-from hri_tools.calibration.observations import Observations, load_observations
-from hri_tools.calibration.solution import Solution
+from hri_tools.calibration.observations import (
+    Observations,
+    load_observations,
+    save_observations_csv,
+)
 from hri_tools.calibration.solvers import SOLVER_NAMES, solve
 from hri_tools.geometry.camera import PinholeCamera
-from hri_tools.geometry.transforms import matrix_to_euler_zyx
+from hri_tools.logs import schemas as sch
 from hri_tools.robot import load_robot
 
 
@@ -34,31 +38,6 @@ def _camera(c: cfg.CameraConfig) -> PinholeCamera:
 
 def _noise(c: cfg.Config) -> NoiseModel:
     return NoiseModel(depth_a=c.sensor.noise_a, depth_b=c.sensor.noise_b)
-
-
-def _pose_dict(T: np.ndarray) -> dict[str, Any]:
-    return {"translation": T[:3, 3], "euler_zyx": matrix_to_euler_zyx(T[:3, :3]),
-            "matrix": T}
-
-
-def _result_dict(sol: Solution, ext: ext_mod.Extrinsics, obs: Observations) -> dict[str, Any]:
-    d: dict[str, Any] = {
-        "solver": sol.solver, "converged": sol.converged, "iterations": sol.iterations,
-        "message": sol.message, "n_observations": len(obs),
-        "n_inliers": int(sol.inliers.sum()),
-        "rejected": [obs.labels[i] for i in np.nonzero(~sol.inliers)[0]],
-        "rms_mm": sol.rms_mm,
-        "T_bc": _pose_dict(ext.T_bc), "T_bd": _pose_dict(ext.T_bd),
-        "residuals_mm": [{"label": obs.labels[i], "f": 1000.0 * sol.residuals[i],
-                          "norm": float(1000.0 * np.linalg.norm(sol.residuals[i])),
-                          "inlier": bool(sol.inliers[i])} for i in range(len(obs))],
-    }
-    if sol.covariance is not None:
-        for key, cov in (("T_bc", sol.covariance), ("T_bd", ext.covariance_bd)):
-            s = sigmas(cov)
-            d[key]["sigma_position_mm"] = s.position_mm
-            d[key]["sigma_rotation_deg"] = s.rotation_deg
-    return d
 
 
 def _render_solution(d: dict[str, Any]) -> None:
@@ -126,6 +105,75 @@ def _run_protocol(trials: int, seed: int, points: int, noise: float, iterations:
                   "error; unconv: not converged). Noise model: docs/calibration.md.")
 
 
+MODEL_NAMES = {"depth": "depth image", "position": "logged",
+               "area-exact": "area exact", "area-printed": "area (4.4)"}
+
+
+def _model_key(lo: LogObservations) -> str:
+    return f"area-{lo.area_model}" if lo.depth_from == "area" else lo.depth_from
+
+
+def _comparison_models(lo: LogObservations) -> dict[str, Observations]:
+    """The chosen positions first, then the area models on the same frames."""
+    key = _model_key(lo)
+    models = {key: lo.observations}
+    for am in ("exact", "printed"):
+        if f"area-{am}" != key and lo.has_areas:
+            models[f"area-{am}"] = lo.area_observations(am)
+    return models
+
+
+def _render_log(lo: LogObservations) -> None:
+    t = Table(title=f"Calibration log {lo.observations.source}", show_header=False,
+              box=box.SIMPLE, pad_edge=False)
+    t.add_column("what", style="bold", no_wrap=True)
+    t.add_column("value")
+    what = "RGB frames" if lo.kind == "images" else "logged detections"
+    t.add_row("source", f"{lo.frames} {what} on {lo.topic}")
+    rej = ", ".join(f"{k} {v}" for k, v in lo.rejections.items()) or "none"
+    t.add_row("usable", f"{lo.usable} (rejected: {rej})")
+    model = MODEL_NAMES[_model_key(lo)]
+    t.add_row("camera-frame position", model)
+    t.add_row("RGB intrinsics", lo.rgb_camera_source)
+    t.add_row("T_cd", lo.t_cd_source)
+    t.add_row("ground truth", lo.truth.source if lo.truth else "none in the log")
+    console.print(t)
+    for w in lo.warnings:
+        console.print(f"[yellow]warning:[/yellow] {w}")
+
+
+def _render_truth(rows: list[TruthError], chosen: TruthError) -> None:
+    t = Table(title="Against the log's ground truth (same frames)", box=box.SIMPLE_HEAD,
+              pad_edge=False, padding=(0, 1, 0, 0))
+    for col in ("p_c from", "solver", "Δp mm", "Δrot °", "1σp mm", "1σrot °", "used",
+                "RMS mm"):
+        t.add_column(col, justify="left" if col in ("p_c from", "solver") else "right",
+                     no_wrap=True)
+    for r in rows:
+        mark = r is chosen
+        sig_p = f"{r.sigma.position_total_mm:.2f}" if r.sigma else "—"
+        sig_r = f"{r.sigma.rotation_total_deg:.3f}" if r.sigma else "—"
+        t.add_row(MODEL_NAMES.get(r.model, r.model), r.solver + (" ◀" if mark else ""),
+                  f"{r.position_mm:.2f}", f"{r.rotation_deg:.3f}", sig_p, sig_r,
+                  f"{r.n_inliers}/{r.n_observations}", f"{r.rms_mm:.2f}",
+                  style="bold" if mark else None)
+    console.print(t)
+    console.print("Δp: ‖p̂ − p‖ of T_bc (of T_bd: in --json); Δrot: geodesic ‖log(R̂ Rᵀ)‖; "
+                  "1σ: √trace of the covariance blocks; ◀: the estimate above.")
+
+
+def _load_log(log: str, c: cfg.Config, opt: LogOptions, as_json: bool) -> LogObservations:
+    robot = load_robot(c.robot)
+    if as_json:
+        return observations_from_log(log, robot, opt)
+    with Progress(TextColumn("reading images"), BarColumn(), MofNCompleteColumn(),
+                  console=err_console, transient=True) as bar:
+        task = bar.add_task("images", total=None)
+        return observations_from_log(
+            log, robot, opt,
+            progress=lambda done, total: bar.update(task, completed=done, total=total))
+
+
 @click.command()
 @click.argument("log", required=False, type=click.Path(dir_okay=False))
 @click.option("--protocol", "protocol_name", type=click.Choice([protocol.NAME]), default=None,
@@ -153,7 +201,19 @@ def _run_protocol(trials: int, seed: int, points: int, noise: float, iterations:
 @click.option("--reference-depth", type=float, default=None,
               help="(4.4) reference depth z_c0 (m).")
 @click.option("--depth-from", type=click.Choice(["area", "depth"]), default=None,
-              help="Logs: target depth from its area or the depth image (default: depth).")
+              help="Logs: target depth from its area or the depth image (default: depth "
+                   "when a depth image is logged).")
+@click.option("--rgb-topic", default=sch.RGB_TOPIC, show_default=True,
+              help="Logs: RGB image topic (its camera_info sibling gives the intrinsics).")
+@click.option("--use-detections", is_flag=True,
+              help=f"Logs: use the logged {sch.TARGET_TOPIC} detections even when RGB images "
+                   "are logged.")
+@click.option("--tolerance-ms", type=float, default=20.0, show_default=True,
+              help="Logs: joint states must lie within this of each image stamp, both sides.")
+@click.option("--sync-ms", type=float, default=20.0, show_default=True,
+              help="Logs: the depth image nearest each RGB stamp, at most this far.")
+@click.option("--save-observations", type=click.Path(dir_okay=False), default=None,
+              help="Also write the usable observations (p_b, p_c) as CSV.")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
               help="YAML configuration merged over the defaults.")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
@@ -163,11 +223,13 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
               noise: float, obs_path: str | None, output: str | None, solver: str,
               newton_start: str | None, beta: float, iterations: int, area_model: str,
               reference_area: float | None, reference_depth: float | None,
-              depth_from: str | None, config_path: str | None, plot: str | None,
-              as_json: bool) -> None:
+              depth_from: str | None, rgb_topic: str, use_detections: bool,
+              tolerance_ms: float, sync_ms: float, save_observations: str | None,
+              config_path: str | None, plot: str | None, as_json: bool) -> None:
     """Estimate the camera pose T_bc and the depth sensor pose T_bd = T_bc T_cd.
 
-    Give exactly one of LOG, --observations FILE or --protocol thesis-4.1.1.
+    Give exactly one of LOG (an MCAP calibration log), --observations FILE or
+    --protocol thesis-4.1.1.
     """
     sources = [s for s in (log, obs_path, protocol_name) if s]
     if len(sources) != 1:
@@ -176,6 +238,9 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
         raise click.BadParameter("must be ≥ 1", param_hint="--iterations")
     if beta <= 0:
         raise click.BadParameter("must be > 0", param_hint="--beta")
+    for name, value in (("--tolerance-ms", tolerance_ms), ("--sync-ms", sync_ms)):
+        if not value >= 0:
+            raise click.BadParameter("must be ≥ 0", param_hint=name)
     if protocol_name:
         _run_protocol(trials, seed, points, noise, iterations, beta, as_json, plot)
         return
@@ -193,46 +258,67 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
             raise CalibrationError("--reference-area and --reference-depth must be positive")
         reference = AreaReference(reference_area, reference_depth)
         area_model = "printed"
+    lo: LogObservations | None = None
+    T_cd = ext_mod.t_cd_from_offset(c.sensor.t_cd)
     if log:
-        obs = _observations_from_log(log, c, depth_from, area_model, reference)
+        opt = LogOptions(rgb_topic=rgb_topic, use_detections=use_detections,
+                         depth_from=depth_from, area_model=area_model, reference=reference,
+                         tolerance_ns=round(tolerance_ms * 1e6),
+                         depth_sync_ns=round(sync_ms * 1e6),
+                         target_link=c.robot.target_link, radius=c.robot.target_radius,
+                         t_cd=tuple(c.sensor.t_cd), rgb_camera=_camera(c.sensor.rgb),
+                         noise=_noise(c))
+        lo = _load_log(log, c, opt, as_json)
+        obs, T_cd = lo.observations, lo.T_cd
     else:
+        if depth_from is not None:
+            raise CalibrationError("--depth-from applies to logs (give LOG)")
         assert obs_path is not None
         obs = load_observations(obs_path, robot=load_robot(c.robot),
                                 target_link=c.robot.target_link, camera=_camera(c.sensor.rgb),
                                 radius=c.robot.target_radius, reference=reference,
                                 area_model=area_model, noise_model=_noise(c))
+    if save_observations:
+        save_observations_csv(save_observations, obs)
     sol = solve(obs, solver, newton_start=x0, beta=beta, iterations=iterations)
     if not sol.finite:
         raise CalibrationError(f"{obs.source}: solver {solver} gave no finite estimate "
                                f"({sol.message})")
-    ext = ext_mod.from_solution(sol.R, sol.p, ext_mod.t_cd_from_offset(c.sensor.t_cd),
-                                sol.covariance, solver=sol.solver, rms_mm=sol.rms_mm,
-                                n_observations=len(obs), n_inliers=int(sol.inliers.sum()),
-                                source=obs.source)
+    ext = ext_mod.from_solution(sol.R, sol.p, T_cd, sol.covariance, solver=sol.solver,
+                                rms_mm=sol.rms_mm, n_observations=len(obs),
+                                n_inliers=int(sol.inliers.sum()), source=obs.source)
+    rows: list[TruthError] = []
+    chosen: TruthError | None = None
+    if lo is not None and lo.truth is not None:
+        rows = compare(_comparison_models(lo), lo.truth.T_bc, lo.T_cd, newton_start=x0,
+                       beta=beta, iterations=iterations)
+        chosen = next(r for r in rows if r.model == _model_key(lo) and r.solver == solver)
     if output:
         ext_mod.save_extrinsics(output, ext)
     if plot:
-        write_bytes(plot, plots.residuals_png(sol, obs.labels))
-    d = _result_dict(sol, ext, obs)
+        title = ""
+        if chosen is not None:
+            title = (f"{sol.solver}, {MODEL_NAMES[chosen.model]}: RMS {sol.rms_mm:.2f} mm, "
+                     f"{int((~sol.inliers).sum())} rejected (red); vs truth "
+                     f"{chosen.position_mm:.2f} mm, {chosen.rotation_deg:.3f}°")
+        write_bytes(plot, plots.residuals_png(sol, obs.labels, title,
+                                              stamps=obs.stamps if lo is not None else None))
+    d = report.result_dict(sol, ext, obs)
+    if lo is not None:
+        d["log"] = report.log_dict(lo)
+        d["ground_truth"] = None if chosen is None else report.truth_dict(chosen, rows)
     if output:
         d["output"] = output
     if as_json:
         emit_json(d)
         return
+    if lo is not None:
+        _render_log(lo)
     _render_solution(d)
+    if chosen is not None:
+        _render_truth(rows, chosen)
     if output:
         console.print(f"wrote {output}")
-
-
-def _observations_from_log(log: str, c: cfg.Config, depth_from: str | None, area_model: str,
-                           reference: AreaReference | None) -> Observations:
-    try:
-        from hri_tools.calibration import log_source
-    except ImportError:
-        raise CalibrationError(f"{log}: reading calibration logs is not available yet "
-                               "(use --observations)") from None
-    return log_source.observations_from_log(log, c, depth_from=depth_from,
-                                            area_model=area_model, reference=reference)
 
 
 COMMANDS = [calibrate]

@@ -1,5 +1,6 @@
 """Remote calibration of the camera (§4.1): target detection, camera-frame positions,
-the solvers (Newton (4.9), closed form, robust), covariance and the extrinsics file."""
+the solvers (Newton (4.9), closed form, robust), covariance, the extrinsics file, and
+observations from calibration logs compared with their ground truth."""
 
 from hri_tools.calibration.closed_form import kabsch, solve_closed_form
 from hri_tools.calibration.covariance import PoseSigma, pose_covariance, sigmas
@@ -27,12 +28,19 @@ from hri_tools.calibration.errors import (
     ExtrinsicsError,
     ObservationError,
 )
+from hri_tools.calibration.evaluation import TruthError, compare, truth_error
 from hri_tools.calibration.extrinsics import (
     Extrinsics,
     from_solution,
     load_extrinsics,
     save_extrinsics,
     t_cd_from_offset,
+)
+from hri_tools.calibration.log_source import (
+    LogObservations,
+    LogOptions,
+    Truth,
+    observations_from_log,
 )
 from hri_tools.calibration.newton import solve_newton
 from hri_tools.calibration.noise import NoiseModel
@@ -54,6 +62,8 @@ __all__ = [
     "DetectorParams",
     "Extrinsics",
     "ExtrinsicsError",
+    "LogObservations",
+    "LogOptions",
     "NoiseModel",
     "ObservationError",
     "Observations",
@@ -61,12 +71,16 @@ __all__ = [
     "ProtocolResult",
     "RobustOptions",
     "Solution",
+    "Truth",
+    "TruthError",
+    "compare",
     "depth_from_area",
     "detect_target",
     "from_solution",
     "kabsch",
     "load_extrinsics",
     "load_observations",
+    "observations_from_log",
     "pose_covariance",
     "pose_error",
     "reference_from_radius",
@@ -83,4 +97,5 @@ __all__ = [
     "target_from_area",
     "target_from_area_exact",
     "target_from_depth",
+    "truth_error",
 ]

@@ -9,6 +9,7 @@ from hri_tools.calibration.errors import DegenerateGeometryError
 
 MIN_POINTS = 3
 MAX_CONDITION = 100.0
+MIN_SPREAD = 1e-3  # m: RMS distance from the mean below which the target never moved
 
 
 def spread_condition(points: ArrayLike) -> float:
@@ -23,7 +24,8 @@ def spread_condition(points: ArrayLike) -> float:
 def check_points(points: ArrayLike, where: str = "observations",
                  min_points: int = MIN_POINTS, max_condition: float = MAX_CONDITION) -> float:
     """Raise :class:`DegenerateGeometryError` unless there are ≥ ``min_points`` points
-    whose spread condition number is ≤ ``max_condition``; return the condition number.
+    that spread (RMS ≥ 1 mm from their mean) with a spread condition number ≤
+    ``max_condition``; return the condition number.
 
     Three non-collinear points fix the rotation (4.6); along a line the rotation
     about that line is free.
@@ -33,6 +35,12 @@ def check_points(points: ArrayLike, where: str = "observations",
         raise DegenerateGeometryError(f"{where}: {len(P)} usable observation(s); at least "
                                       f"{min_points} non-collinear are needed")
     cond = spread_condition(P)
+    rms = float(np.sqrt(np.mean(np.sum((P - P.mean(axis=0)) ** 2, axis=1))))
+    if rms < MIN_SPREAD:
+        raise DegenerateGeometryError(f"{where}: target positions are all at one place (RMS "
+                                      f"{1000.0 * rms:.3g} mm from their mean; degenerate, "
+                                      f"condition number {cond:.3g}); move the target between "
+                                      "observations")
     if cond > max_condition:
         kind = "collinear" if not np.isfinite(cond) else "nearly collinear"
         raise DegenerateGeometryError(f"{where}: target positions are {kind} (condition number "

@@ -20,12 +20,12 @@ def _png(fig: Figure) -> bytes:
 
 
 def residuals_png(sol: Solution, labels: tuple[str, ...] | None = None,
-                  title: str = "") -> bytes:
-    """PNG: residual components f_i (4.6) and their norm (mm) per observation,
-    rejected observations in red."""
+                  title: str = "", stamps: np.ndarray | None = None) -> bytes:
+    """PNG: residual components f_i (4.6) and their norm (mm) per observation (or
+    against the image ``stamps``, s), rejected observations in red."""
     r = 1000.0 * np.asarray(sol.residuals)
     n = len(r)
-    x = np.arange(n)
+    x = np.arange(n) if stamps is None else np.asarray(stamps, dtype=float)
     fig = Figure(figsize=(max(6.0, min(16.0, 0.12 * n + 4)), 5.5))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     for k, (name, color) in enumerate(zip("xyz", ("tab:blue", "tab:orange", "tab:green"),
@@ -36,10 +36,15 @@ def residuals_png(sol: Solution, labels: tuple[str, ...] | None = None,
     ax1.legend(loc="upper right", ncols=3, fontsize=8)
     norm = np.linalg.norm(r, axis=1)
     colors = np.where(sol.inliers, "tab:blue", "tab:red")
-    ax2.bar(x, norm, color=colors, width=0.8)
+    if stamps is None:
+        ax2.bar(x, norm, color=colors, width=0.8)
+        ax2.set_xlabel("observation")
+    else:
+        ax2.vlines(x, 0.0, norm, colors=colors, lw=1.0)
+        ax2.scatter(x, norm, c=colors, s=6)
+        ax2.set_xlabel("image stamp (s)")
     ax2.set_ylabel("‖f_i‖ (mm)")
-    ax2.set_xlabel("observation")
-    if labels is not None and n <= 40:
+    if labels is not None and n <= 40 and stamps is None:
         ax2.set_xticks(x, labels, rotation=90, fontsize=7)
     rejected = int((~sol.inliers).sum())
     fig.suptitle(title or f"{sol.solver}: RMS {sol.rms_mm:.2f} mm over {n - rejected} inliers"
