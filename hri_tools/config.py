@@ -142,6 +142,15 @@ class FilterConfig:
     padding_per_link: dict[str, float] = field(default_factory=dict)
     reach_margin: float = _f(0.6, _non_negative, "keep points within this of the shapes (m)")
     voxel: float = _f(0.02, _non_negative, "voxel size for downsampling (m); 0 = off")
+    cylinder_caps: bool = field(default=True, metadata={
+        "doc": "lengthen each cylinder by its radius at both ends (false: Algorithm II "
+               "exactly as Observation 1 reads)"})
+    workspace: bool = field(default=True, metadata={
+        "doc": "drop points outside the robot's workspace ball first (§4.3.3)"})
+    threads: int = field(default=1, metadata={"check": _positive,
+                                               "doc": "threads of the filter kernels"})
+    min_height: float = field(default=0.05, metadata={
+        "doc": "obstacle points lower than this (the floor, m) are background"})
 
 
 @dataclass(frozen=True)

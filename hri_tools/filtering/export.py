@@ -1,0 +1,101 @@
+"""Filter output: an MCAP log Foxglove can show, or one frame as PLY/PCD (open3d).
+
+The output log holds, per filtered frame: the depth image and its CameraInfo, the
+transform ``base_link`` → depth optical frame used (``/tf``), the label image
+(``/filter/labels``, 16UC1, codes of :mod:`labels`) and a colour version of it
+(``/filter/labels_color``, rgb8), the kept obstacle points (``/filter/obstacles``)
+and the removed robot points with their link code (``/filter/robot``, field
+``link``), both ``sensor_msgs/msg/PointCloud2`` in ``base_link``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hri_tools.atomic import atomic_path
+from hri_tools.filtering import labels as lab
+from hri_tools.filtering.errors import FilterError
+from hri_tools.filtering.logrun import BASE_FRAME, LogFrame
+from hri_tools.geometry.camera import PinholeCamera
+from hri_tools.logs import LogWriter, schemas
+
+LABELS_TOPIC = "/filter/labels"
+LABELS_COLOR_TOPIC = "/filter/labels_color"
+OBSTACLES_TOPIC = "/filter/obstacles"
+ROBOT_TOPIC = "/filter/robot"
+
+#: colours (rgb8) per class of :data:`labels.CLASS_NAMES`
+CLASS_COLORS = np.array([[0, 0, 0],  # no reading
+                         [40, 90, 220],  # robot
+                         [255, 140, 0],  # kept obstacle
+                         [110, 110, 110],  # out of reach
+                         [60, 0, 60]], dtype=np.uint8)  # out of range
+CLOUD_SUFFIXES = (".ply", ".pcd")
+
+
+def color_labels(labels: lab.Labels) -> NDArray[np.uint8]:
+    """rgb8 image (H, W, 3) of a label image, one colour per class."""
+    return CLASS_COLORS[lab.classify(labels)]
+
+
+class FilterLogWriter:
+    """Writes filtered frames to an MCAP log (context manager)."""
+
+    def __init__(self, path: str | Path, camera: PinholeCamera,
+                 metadata: Mapping[str, str]) -> None:
+        self.camera = camera
+        self.frame_id = schemas.DEPTH_FRAME
+        self._w = LogWriter(path, metadata)
+
+    def __enter__(self) -> FilterLogWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._w.__exit__(*exc)  # type: ignore[arg-type]
+
+    def write(self, fr: LogFrame) -> None:
+        """One filtered frame (skipped frames are not written)."""
+        res = fr.result
+        if res is None or fr.T_bd is None:
+            return
+        t, lt = fr.stamp_ns, fr.log_time_ns
+        w = self._w
+        w.write_depth(t, np.ascontiguousarray(fr.depth_mm), self.frame_id, log_time_ns=lt)
+        w.write_camera_info(t, self.camera, self.frame_id, schemas.DEPTH_INFO_TOPIC, lt)
+        w.write_tf(t, [(BASE_FRAME, self.frame_id, fr.T_bd)], log_time_ns=lt)
+        w.write_image(LABELS_TOPIC, t, self.frame_id, res.labels, "16UC1", lt)
+        w.write_image(LABELS_COLOR_TOPIC, t, self.frame_id, color_labels(res.labels), "rgb8", lt)
+        w.write_pointcloud(OBSTACLES_TOPIC, t, BASE_FRAME, res.kept_points(), lt)
+        robot = res.robot_mask
+        w.write_pointcloud(ROBOT_TOPIC, t, BASE_FRAME, res.cloud.points[robot], lt,
+                           fields={"link": res.labels[robot].astype(np.float32)})
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """An extra metadata record (e.g. the run's counts)."""
+        self._w.add_metadata(name, data)
+
+
+def save_cloud(path: str | Path, fr: LogFrame) -> Path:
+    """Every valid point of one filtered frame as PLY or PCD (by suffix), coloured by
+    class (:data:`CLASS_COLORS`), written atomically through open3d."""
+    import open3d as o3d
+
+    target = Path(path)
+    if target.suffix.lower() not in CLOUD_SUFFIXES:
+        raise FilterError(f"{target}: point cloud output must end in .ply or .pcd")
+    res = fr.result
+    if res is None:
+        raise FilterError(f"{target}: frame {fr.index} was not filtered ({fr.skipped})")
+    valid = lab.valid_mask(res.labels)
+    pcd = o3d.geometry.PointCloud()
+    pcd.points = o3d.utility.Vector3dVector(res.cloud.points[valid])
+    colors = CLASS_COLORS[lab.classify(res.labels)[valid]].astype(float) / 255.0
+    pcd.colors = o3d.utility.Vector3dVector(colors)
+    with atomic_path(target, suffix=target.suffix) as tmp:
+        if not o3d.io.write_point_cloud(str(tmp), pcd, write_ascii=False):
+            raise FilterError(f"{target}: open3d could not write the point cloud")
+    return target

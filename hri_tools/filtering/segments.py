@@ -1,0 +1,80 @@
+"""The robot's bounding segments with padded radii and label codes, at one configuration.
+
+Each segment J_i → J_i+1 (length ℓ, radius r_i) is the input of all three bounding-shape
+methods (§4.3.1). The radius used is r_i + padding + padding_per_link[name]; a
+per-link key may name a segment (``pedestal``, ``arm_left_link_2_l``) or the link it
+rides on (``base_link``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hri_tools.config import Segment
+from hri_tools.filtering.errors import FilterError
+from hri_tools.robot import RobotModel
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LinkSegments:
+    """Segments at one configuration: endpoints (K, 2, 3), padded radii (K,), names,
+    the link each rides on and its label code (index in ``RobotModel.links`` + 1)."""
+
+    names: tuple[str, ...]
+    links: tuple[str, ...]
+    codes: NDArray[np.uint16]
+    ends: Array
+    radii: Array
+
+    @property
+    def lengths(self) -> Array:
+        """ℓ = ‖p_Ji+1 − p_Ji‖ per segment."""
+        return np.linalg.norm(self.ends[:, 1] - self.ends[:, 0], axis=1)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+
+def resolve_padding(names: tuple[str, ...], links: tuple[str, ...], padding: float,
+                    per_link: Mapping[str, float] | None) -> Array:
+    """Padding per segment: the global value plus any per-segment or per-link value."""
+    if padding < 0:
+        raise FilterError(f"padding {padding!r} m must be ≥ 0")
+    pad = np.full(len(names), float(padding))
+    for key, extra in (per_link or {}).items():
+        hit = [i for i, (n, ln) in enumerate(zip(names, links, strict=True))
+               if key in (n, ln)]
+        if not hit:
+            raise FilterError(f"padding_per_link.{key}: no segment or link of that name "
+                              f"(segments: {', '.join(names)})")
+        if extra < 0:
+            raise FilterError(f"padding_per_link.{key}: value {extra!r} m must be ≥ 0")
+        pad[hit] += float(extra)
+    return pad
+
+
+def segment_codes(model: RobotModel, links: tuple[str, ...]) -> NDArray[np.uint16]:
+    """Label code per segment: index of its link in ``model.links`` + 1."""
+    index = {ln: i for i, ln in enumerate(model.links)}
+    missing = [ln for ln in links if ln not in index]
+    if missing:
+        raise FilterError(f"segment link {missing[0]!r} is not a link of {model.name}")
+    return np.array([index[ln] + 1 for ln in links], dtype=np.uint16)
+
+
+def padded_segments(model: RobotModel, q: ArrayLike, padding: float = 0.0,
+                    padding_per_link: Mapping[str, float] | None = None,
+                    table: Mapping[str, Segment] | None = None,
+                    poses: Mapping[str, Array] | None = None) -> LinkSegments:
+    """The robot's bounding segments at ``q`` (all joints) with padded radii."""
+    seg = model.segments(q, table, poses)
+    pad = resolve_padding(seg.names, seg.links, padding, padding_per_link)
+    return LinkSegments(seg.names, seg.links, segment_codes(model, seg.links),
+                        np.ascontiguousarray(seg.ends, dtype=float),
+                        np.asarray(seg.radii, dtype=float) + pad)

@@ -1,0 +1,126 @@
+"""Filtering logs: extrinsics sources, joint states per frame, every fixture frame."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hri_tools.errors import InputError
+from hri_tools.filtering import METHODS, FilterError, RobotFilter
+from hri_tools.filtering.accuracy import score, total
+from hri_tools.filtering.logrun import Extrinsics, joint_order, log_extrinsics, log_frames, tf_chain
+from hri_tools.filtering.reference import label_reference
+from hri_tools.geometry.transforms import rpy_to_matrix
+from hri_tools.logs import LogReader, schemas
+from hri_tools.sensing import depth_to_cloud
+
+ROOT = Path(__file__).resolve().parents[2]
+FIXTURES = sorted((ROOT / "fixtures").glob("*.mcap"))
+needs_fixtures = pytest.mark.skipif(not FIXTURES, reason="no fixture logs")
+
+
+def test_tf_chain_composes_and_inverts() -> None:
+    A = np.eye(4)
+    A[:3, :3] = rpy_to_matrix([0.1, 0.2, 0.3])
+    A[:3, 3] = [1, 2, 3]
+    B = np.eye(4)
+    B[:3, 3] = [0.025, 0, 0]
+    tf = {("base", "rgb"): A, ("rgb", "depth"): B}
+    np.testing.assert_allclose(tf_chain(tf, "base", "depth"), A @ B)
+    np.testing.assert_allclose(tf_chain(tf, "depth", "base"), np.linalg.inv(A @ B), atol=1e-12)
+    assert tf_chain(tf, "base", "elsewhere") is None
+
+
+def test_ground_truth_extrinsics_nearest_within_tolerance() -> None:
+    poses = np.stack([np.eye(4) * 1.0, np.eye(4) * 1.0])
+    poses[1, 0, 3] = 5.0
+    ext = Extrinsics("ground_truth", "gt", stamps_ns=np.array([0, 100]), poses=poses,
+                     tolerance_ns=20)
+    assert ext.at(10)[0, 3] == 0.0
+    assert ext.at(95)[0, 3] == 5.0
+    assert ext.at(50) is None
+
+
+@needs_fixtures
+def test_extrinsics_sources(tmp_path: Path, robot, small_log) -> None:
+    src = FIXTURES[0]
+    with LogReader(small_log(tmp_path / "a.mcap", src)) as r:
+        a = log_extrinsics(r)
+        assert a.source == "tf_static"
+    with LogReader(small_log(tmp_path / "b.mcap", src, tf_static=False)) as r:
+        b = log_extrinsics(r)
+        assert b.source == "ground_truth"
+        stamp = next(iter(r.images(schemas.DEPTH_TOPIC))).stamp_ns
+        np.testing.assert_allclose(b.at(stamp), a.T_bd, atol=1e-6)
+    with LogReader(small_log(tmp_path / "c.mcap", src, tf_static=False,
+                             ground_truth=False)) as r, pytest.raises(FilterError) as exc:
+        log_extrinsics(r)
+    assert isinstance(exc.value, InputError) and "no extrinsics" in str(exc.value)
+
+
+@needs_fixtures
+def test_missing_joints_and_gaps(tmp_path: Path, robot, small_log) -> None:
+    src = FIXTURES[0]
+    with LogReader(small_log(tmp_path / "d.mcap", src, drop_joint="arm_right_joint_4_u")) as r, \
+            pytest.raises(FilterError, match="arm_right_joint_4_u"):
+        joint_order(r, robot)
+    with LogReader(src) as r:
+        stamps = [f.stamp_ns for f in r.images(schemas.DEPTH_TOPIC)][:5]
+    gap = (stamps[2] - 40_000_000, stamps[2] + 40_000_000)  # no joint state near frame 2
+    with LogReader(small_log(tmp_path / "e.mcap", src, n=5, joint_gap=gap)) as r:
+        frames = list(log_frames(r, robot, log_extrinsics(r)))
+    skipped = [bool(f.skipped) for f in frames]
+    assert skipped[0] is False and skipped[2] is True and skipped[4] is False
+    assert frames[2].skipped.startswith("joint state") and frames[2].q is None
+    assert frames[0].q.shape == (robot.n,)
+
+
+@needs_fixtures
+@pytest.mark.parametrize("fixture", FIXTURES, ids=lambda p: p.stem)
+def test_fast_path_equals_reference_on_fixture_frames(robot, fixture: Path) -> None:
+    """Every 6th frame by default; HRI_FULL_FIXTURE_CHECK=1 checks every frame."""
+    step = 1 if os.environ.get("HRI_FULL_FIXTURE_CHECK") else 6
+    filters = {m: RobotFilter(robot, m) for m in METHODS}
+    n = 0
+    with LogReader(fixture) as r:
+        cam = r.image_camera().camera
+        for k, fr in enumerate(log_frames(r, robot, log_extrinsics(r))):
+            if k % step or fr.skipped:
+                continue
+            cloud = depth_to_cloud(fr.depth_mm, cam, fr.T_bd)
+            for f in filters.values():
+                labels, shapes = f.label_cloud(cloud, cam, fr.T_bd, fr.q)
+                ref = label_reference(cloud, shapes, shapes.enlarged(f.reach_margin),
+                                      f.workspace)
+                np.testing.assert_array_equal(labels, ref)
+            n += 1
+    assert n >= 5
+
+
+@needs_fixtures
+@pytest.mark.parametrize("fixture", FIXTURES, ids=lambda p: p.stem)
+def test_default_methods_remove_the_robot_on_fixtures(robot, fixture: Path) -> None:
+    """≥ 99 % of the ground-truth robot points go, for spheres, ellipsoids and capped
+    cylinders; plain cylinders (Observation 1) leave the joints (≥ 95 %)."""
+    variants = {"spheres": RobotFilter(robot, "spheres"),
+                "ellipsoids": RobotFilter(robot, "ellipsoids"),
+                "cylinders+caps": RobotFilter(robot, "cylinders", cylinder_caps=True),
+                "cylinders": RobotFilter(robot, "cylinders")}
+    scores: dict[str, list] = {k: [] for k in variants}
+    with LogReader(fixture) as r:
+        cam = r.image_camera().camera
+        for k, fr in enumerate(log_frames(r, robot, log_extrinsics(r), with_labels=True)):
+            if k % 3 or fr.skipped:
+                continue
+            assert fr.gt is not None
+            for name, f in variants.items():
+                scores[name].append(score(f(fr.depth_mm, cam, fr.T_bd, fr.q).labels, fr.gt))
+    for name, s in scores.items():
+        acc = total(s)
+        assert acc.robot_points > 10_000
+        assert acc.recall >= (0.95 if name == "cylinders" else 0.99), (name, acc.recall)
+        assert acc.precision > 0.98, name
+        assert acc.obstacle_removed <= 0.01 * max(acc.obstacle_points, 1), name
