@@ -21,6 +21,9 @@ def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
                                dir=target.parent)
     os.close(fd)
     tmp_path = Path(tmp)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp_path, 0o666 & ~umask)  # as an ordinary open() would, not mkstemp's 0600
     try:
         yield tmp_path
         os.replace(tmp_path, target)
