@@ -26,10 +26,22 @@ from hri_tools.sim.scenarios import list_scenarios
 @click.option("--no-rgb", "no_rgb", is_flag=True, help="Do not render or log the RGB camera.")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
               help="YAML configuration merged over the defaults (robot, sensor).")
+@click.option("--controller", is_flag=True,
+              help="Closed loop: the controller drives the robot, seeing the world only "
+                   "through the Kinect and the robot filter (joint states at 500 Hz).")
+@click.option("--method", type=click.Choice(["spheres", "cylinders", "ellipsoids"]),
+              default=None, help="Robot filter of the closed loop (default: config).")
+@click.option("--no-avoidance", is_flag=True, help="Closed loop without the repulsive fields.")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary.")
 def record_cmd(scenario: str, output: str, duration: float | None, resolution: str, seed: int,
-               no_rgb: bool, config_path: str | None, as_json: bool) -> None:
-    """Run a scenario on the simulated robot and Kinect and write a log with ground truth."""
+               no_rgb: bool, config_path: str | None, controller: bool, method: str | None,
+               no_avoidance: bool, as_json: bool) -> None:
+    """Run a scenario on the simulated robot and Kinect and write a log with ground truth.
+
+    Scripted robot motion by default; with --controller, the dissertation's
+    controller closes the loop through the synthetic Kinect (as in §4.4)."""
+    if not controller and (method is not None or no_avoidance):
+        raise click.UsageError("--method and --no-avoidance need --controller")
     res = parse_resolution(resolution)
     config = cfg.load(config_path)
     columns = (TextColumn("[bold]recording[/bold] {task.description}"), BarColumn(),
@@ -40,14 +52,22 @@ def record_cmd(scenario: str, output: str, duration: float | None, resolution: s
         def progress(t: float, total: float) -> None:
             bar.update(task, completed=t, total=total)
 
-        result = record(scenario, output, duration=duration, resolution=res, seed=seed,
-                        rgb=not no_rgb, config=config, progress=progress,
-                        handle_signals=True)
+        if controller:
+            from hri_tools.replay.closed_loop import record_closed_loop
+
+            result, _ = record_closed_loop(scenario, output, config=config, method=method,
+                                           avoidance=not no_avoidance, duration=duration,
+                                           resolution=res, seed=seed, rgb=not no_rgb,
+                                           progress=progress, handle_signals=True)
+        else:
+            result = record(scenario, output, duration=duration, resolution=res, seed=seed,
+                            rgb=not no_rgb, config=config, progress=progress,
+                            handle_signals=True)
     summary = {"path": str(result.path), "scenario": result.scenario,
                "duration": result.duration, "seed": result.seed,
                "resolution": f"{result.resolution[0]}x{result.resolution[1]}",
                "rgb": not no_rgb, "frames": result.frames, "joint_states": result.joint_states,
-               "bytes": result.bytes}
+               "bytes": result.bytes, "controller": controller}
     if as_json:
         emit_json(summary)
         return

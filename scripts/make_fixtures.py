@@ -8,6 +8,12 @@
 Each fixture is ``hri record`` of one scenario at 320x240 with RGB, a fixed seed
 and duration (the table below), so the same code gives the same messages; the
 test ``tests/sim/test_sim_fixtures.py`` checks one of them.
+
+The closed-loop fixtures ``exp1..exp3_closed_loop.mcap`` are ``hri record
+--controller`` of the experiments: the controller in the loop, seeing the world
+through the synthetic Kinect and the sphere filter; joint states at 500 Hz. To
+stay a few MB each they carry no RGB, no label image and exact (noise-free)
+depth; ``scripts/make_experiments.py`` records the same runs with sensor noise.
 """
 
 from __future__ import annotations
@@ -31,8 +37,22 @@ FIXTURES: dict[str, tuple[str, float | None, int]] = {
 }
 
 
+#: closed-loop fixtures: file name → scenario
+CLOSED_LOOP: dict[str, str] = {
+    "exp1_closed_loop.mcap": "exp1",
+    "exp2_closed_loop.mcap": "exp2",
+    "exp3_closed_loop.mcap": "exp3",
+}
+
+
 def make(name: str, out_dir: Path) -> Path:
     """Record fixture ``name`` into ``out_dir``; returns its path."""
+    if name in CLOSED_LOOP:
+        from hri_tools.replay.closed_loop import record_closed_loop
+
+        result, _ = record_closed_loop(CLOSED_LOOP[name], out_dir / name, rgb=False,
+                                       labels=False, noise=False, compression_level=9)
+        return result.path
     scenario, duration, seed = FIXTURES[name]
     result = record(scenario, out_dir / name, duration=duration, resolution=(320, 240),
                     seed=seed, rgb=True)
@@ -108,14 +128,14 @@ def doc_images(fixture: Path, out_dir: Path, t: float = 3.0) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "fixtures", help="output directory")
-    ap.add_argument("--only", choices=sorted(FIXTURES), action="append",
+    ap.add_argument("--only", choices=sorted({**FIXTURES, **CLOSED_LOOP}), action="append",
                     help="only this fixture (repeatable)")
     ap.add_argument("--check", action="store_true",
                     help="regenerate into a temporary directory and compare with --out")
     ap.add_argument("--doc-images", action="store_true",
                     help="then write docs/img/simulation_{depth,rgb,labels}.png from a fixture")
     args = ap.parse_args(argv)
-    names = args.only or list(FIXTURES)
+    names = args.only or [*FIXTURES, *CLOSED_LOOP]
     if not args.check:
         for name in names:
             path = make(name, args.out)

@@ -112,6 +112,8 @@ def split_stamp(stamp_ns: int) -> tuple[int, int]:
 
 def _array_bytes(array: np.ndarray, dtype: str) -> memoryview:
     a = np.ascontiguousarray(array, dtype=dtype)
+    if a.size == 0:  # memoryview cannot cast a view with a zero in its shape
+        return memoryview(b"")
     return memoryview(a).cast("B")
 
 

@@ -355,14 +355,16 @@ def pointcloud_arrays(msg: dec.PointCloud2Msg, topic: str) -> PointCloud:
     for name, offset, datatype, count in msg.fields:
         if datatype != 7 or count != 1:
             raise LogTopicError(f"{topic}: field {name!r} is not a float32 scalar")
-        cols[name] = np.ndarray((n,), dtype="<f4", buffer=msg.data, offset=offset,
-                                strides=(step,))
+        cols[name] = (np.ndarray((n,), dtype="<f4", buffer=msg.data, offset=offset,
+                                 strides=(step,)) if n else np.zeros(0, "<f4"))
     if not {"x", "y", "z"} <= cols.keys():
         raise LogTopicError(f"{topic}: point cloud without x, y, z fields")
     ox = next(f[1] for f in msg.fields if f[0] == "x")
     contiguous = [next(f[1] for f in msg.fields if f[0] == k) for k in "xyz"] == \
         [ox, ox + 4, ox + 8]
-    if contiguous:
+    if n == 0:
+        points = np.zeros((0, 3), "<f4")
+    elif contiguous:
         points = np.ndarray((n, 3), dtype="<f4", buffer=msg.data, offset=ox,
                             strides=(step, 4))
     else:

@@ -16,16 +16,44 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
 
 from hri_tools import __version__
 from hri_tools.config import Config, SensorConfig
 from hri_tools.logs import LogWriter, schemas
 from hri_tools.robot import load_robot
 from hri_tools.sim.errors import ScenarioError
+from hri_tools.sim.kinect import KinectFrame
 from hri_tools.sim.scenarios import Scenario, load_scenario
 from hri_tools.sim.scene import Scene
 
 Progress = Callable[[float, float], None]
+
+
+class Commander(Protocol):
+    """Who drives the robot during a recording: the scenario's scripted motion, or
+    a closed loop (``hri_tools.replay.closed_loop``) that also sees every frame."""
+
+    def command(self, t: float, q: np.ndarray) -> Any:
+        """The plant command at time ``t`` for configuration ``q`` (15)."""
+
+    def on_frame(self, t_ns: int, frame: KinectFrame, scene: Scene,
+                 q_logged: np.ndarray) -> None:
+        """A camera frame has been captured (and logged) at ``t_ns``."""
+
+
+class _Scripted:
+    def __init__(self, motion: Any) -> None:
+        self.motion = motion
+
+    def command(self, t: float, q: np.ndarray) -> Any:
+        return self.motion.command(t, q)
+
+    def on_frame(self, t_ns: int, frame: KinectFrame, scene: Scene,
+                 q_logged: np.ndarray) -> None:
+        return None
 JOINT_RATE_HZ = 100
 RESOLUTIONS = ((320, 240), (640, 480))
 COMPRESSION_LEVEL = 3
@@ -84,7 +112,11 @@ def record(scenario: Scenario | str, out: str | Path, *, duration: float | None 
            resolution: tuple[int, int] = (320, 240), seed: int = 0, rgb: bool = True,
            config: Config | None = None, progress: Progress | None = None,
            compression_level: int = COMPRESSION_LEVEL,
-           handle_signals: bool = False) -> RecordResult:
+           handle_signals: bool = False,
+           commander: Callable[[Scenario, Scene, Config], Commander] | None = None,
+           joint_rate_hz: float = JOINT_RATE_HZ,
+           extra_metadata: dict[str, str] | None = None,
+           labels: bool = True, noise: bool = True) -> RecordResult:
     """Run ``scenario`` with its scripted motion and write the log ``out``.
 
     ``duration`` defaults to the scenario's; ``config`` supplies the robot model
@@ -104,57 +136,71 @@ def record(scenario: Scenario | str, out: str | Path, *, duration: float | None 
         raise ScenarioError(f"duration must be positive, got {T}")
     model = load_robot(cfg.robot)
     scene = Scene(sc.build_obstacles(), world=sc.world, sensor=sensor, resolution=resolution,
-                  mode=sc.plant_mode, seed=seed, rgb=rgb, model=model)
+                  mode=sc.plant_mode, seed=seed, rgb=rgb, model=model, noise=noise)
     try:
+        driver = (commander(sc, scene, cfg) if commander is not None
+                  else _Scripted(sc.build_motion(model)))
         return _run(sc, scene, cfg, Path(out), T, resolution, seed, rgb, progress,
-                    compression_level, handle_signals)
+                    compression_level, handle_signals, driver, joint_rate_hz,
+                    extra_metadata or {}, labels)
     finally:
         scene.close()
 
 
 def _run(sc: Scenario, scene: Scene, cfg: Config, out: Path, T: float,
          resolution: tuple[int, int], seed: int, rgb: bool, progress: Progress | None,
-         compression_level: int, handle_signals: bool) -> RecordResult:
+         compression_level: int, handle_signals: bool, driver: Commander,
+         joint_rate_hz: float, extra: dict[str, str], labels: bool) -> RecordResult:
     plant, kinect = scene.plant, scene.kinect
     model = plant.model
-    motion = sc.build_motion(model)
     scene.reset(sc.q0_vector(model))
     names = list(model.joint_names)
     links = [n for n in model.links if n != model.root]
     dt_ns = plant.dt_ns
     steps = round(T * 1e9 / dt_ns)
-    js_every = round(1e9 / JOINT_RATE_HZ / dt_ns)
+    js_every = round(1e9 / joint_rate_hz / dt_ns)
+    tf_every = round(1e9 / JOINT_RATE_HZ / dt_ns)
+    if js_every < 1 or abs(js_every * dt_ns * joint_rate_hz - 1e9) > 1:
+        raise ScenarioError(f"joint state rate {joint_rate_hz:g} Hz does not divide the "
+                            f"plant rate {1e9 / dt_ns:g} Hz")
     rate = cfg.sensor.rate_hz
     frames = joint_states = 0
     next_frame = 0
-    with LogWriter(out, metadata(sc, scene, cfg, seed, T, resolution, rgb),
+    meta = {**metadata(sc, scene, cfg, seed, T, resolution, rgb), **extra}
+    if joint_rate_hz != JOINT_RATE_HZ:
+        meta["joint_rate_hz"] = repr(float(joint_rate_hz))
+    with LogWriter(out, meta,
                    compression_level=compression_level, handle_signals=handle_signals) as w:
         w.write_tf(0, [(schemas.BASE_FRAME, schemas.RGB_FRAME, kinect.T_bc),
                        (schemas.RGB_FRAME, schemas.DEPTH_FRAME, kinect.T_cd)], static=True)
+        q_logged = plant.measure()[0]
         for i in range(steps + 1):
             t_ns = i * dt_ns
             if i % js_every == 0:
                 q, qdot = plant.measure()
+                q_logged = q
                 w.write_joint_state(t_ns, names, q, qdot)
+                joint_states += 1
+            if i % tf_every == 0:  # link frames and obstacles at 100 Hz whatever the above
                 poses = model.link_poses(plant.q())
                 w.write_tf(t_ns, [(schemas.BASE_FRAME, n, poses[n]) for n in links])
                 if scene.obstacles:
                     w.write_pose_array(schemas.GT_OBSTACLES_TOPIC, t_ns, schemas.BASE_FRAME,
                                        scene.obstacle_poses())
-                joint_states += 1
             if t_ns * rate >= next_frame * 1e9:
-                _write_frame(w, scene, t_ns)
+                frame = _write_frame(w, scene, t_ns, labels)
+                driver.on_frame(t_ns, frame, scene, q_logged)
                 frames += 1
                 next_frame += 1
                 if progress is not None:
                     progress(t_ns / 1e9, T)
             if i < steps:
-                scene.step(motion.command(plant.t, plant.q()))
+                scene.step(driver.command(plant.t, plant.q()))
     return RecordResult(out, sc.name, T, seed, resolution, frames, joint_states,
                         out.stat().st_size)
 
 
-def _write_frame(w: LogWriter, scene: Scene, t_ns: int) -> None:
+def _write_frame(w: LogWriter, scene: Scene, t_ns: int, labels: bool = True) -> KinectFrame:
     kinect = scene.kinect
     frame = scene.capture()
     w.write_depth(t_ns, frame.depth_mm)
@@ -162,6 +208,8 @@ def _write_frame(w: LogWriter, scene: Scene, t_ns: int) -> None:
     if frame.rgb is not None:
         w.write_rgb(t_ns, frame.rgb)
         w.write_camera_info(t_ns, kinect.rgb_camera, schemas.RGB_FRAME, schemas.RGB_INFO_TOPIC)
-    w.write_labels(t_ns, frame.labels)
+    if labels:
+        w.write_labels(t_ns, frame.labels)
     w.write_pose(schemas.GT_CAMERA_POSE_TOPIC, t_ns, schemas.BASE_FRAME, kinect.T_bd)
     w.write_pose(schemas.GT_RGB_CAMERA_POSE_TOPIC, t_ns, schemas.BASE_FRAME, kinect.T_bc)
+    return frame

@@ -174,3 +174,17 @@ def test_handle_signals_restores_handlers(tmp_path: Path) -> None:
         assert signal.getsignal(signal.SIGTERM) != before
     assert signal.getsignal(signal.SIGTERM) == before
     assert os.path.exists(tmp_path / "x.mcap")
+
+
+def test_empty_pointcloud_round_trips(tmp_path):
+    """A frame with no obstacle points is a valid, empty PointCloud2."""
+    import numpy as np
+
+    from hri_tools.logs import LogReader, LogWriter
+
+    p = tmp_path / "empty.mcap"
+    with LogWriter(p) as w:
+        w.write_pointcloud("/cloud", 5, "base_link", np.zeros((0, 3)))
+    clouds = list(LogReader(p).pointclouds("/cloud"))
+    assert len(clouds) == 1
+    assert np.asarray(clouds[0].points).shape[0] == 0

@@ -1,0 +1,129 @@
+"""What the controller sees of a depth frame: the obstacle cloud in the base frame.
+
+Depth → cloud (4.12) → robot removal (§4.3, the chosen method) → out-of-reach
+crop (§4.3.3) → floor removal (points below ``filter.min_height``) → voxel
+downsampling (open3d). The same function serves the
+offline replay and the closed-loop recording, so that a replay of a closed-loop
+log with the same configuration sees exactly the same points.
+
+Which robot is removed (``remove_at``):
+
+- ``"logged"``: the robot as the log recorded it (joint state interpolated to the
+  frame stamp): the robot that is really in the image;
+- ``"replayed"``: the replayed robot's own joint angles (the issue's wording);
+- ``"both"`` (default): a pixel is an obstacle only if neither removes it, and
+  the reach crop is taken around the replayed robot, the one being controlled.
+  With the configuration of the recording both robots coincide.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from hri_tools.config import Config
+from hri_tools.errors import InputError
+from hri_tools.filtering import RobotFilter
+from hri_tools.filtering import labels as lab
+from hri_tools.geometry.camera import PinholeCamera
+from hri_tools.robot import RobotModel
+
+Array = NDArray[np.float64]
+REMOVE_AT = ("logged", "replayed", "both")
+
+
+class PerceptionError(InputError):
+    """A perception option is invalid."""
+
+
+@dataclass(frozen=True)
+class FrameCloud:
+    """One frame's obstacle cloud and what became of its pixels."""
+
+    points: Array  # (N, 3) after voxel downsampling, sorted (deterministic)
+    kept: int  # obstacle pixels before downsampling
+    removed: int  # pixels removed as robot
+    removed_points: Array | None = None  # the robot's points, downsampled (on request)
+
+
+def voxel_downsample(points: Array, voxel: float) -> Array:
+    """Voxel-grid downsampling with open3d (centroid per occupied voxel); the rows
+    are sorted lexicographically so that the output does not depend on hash order."""
+    if voxel <= 0 or len(points) == 0:
+        return np.ascontiguousarray(points, dtype=float)
+    import open3d as o3d
+
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=float)))
+    out = np.asarray(pc.voxel_down_sample(voxel).points)
+    order = np.lexsort((out[:, 2], out[:, 1], out[:, 0]))
+    return np.ascontiguousarray(out[order])
+
+
+@njit(cache=True)
+def _select(labels: np.ndarray, points: np.ndarray, also_robot: np.ndarray,
+            use_also: bool, min_height: float, kept_code: int, robot_lo: int,
+            robot_hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices of kept obstacle points (label ``kept`` and not removed by the
+    other robot, at or above ``min_height``) and of robot points, in pixel order."""
+    flat = labels.ravel()
+    pz = points.reshape(-1, 3)[:, 2]
+    n = flat.shape[0]
+    keep = np.empty(n, np.int64)
+    robot = np.empty(n, np.int64)
+    nk = 0
+    nr = 0
+    for i in range(n):
+        c = flat[i]
+        is_robot = robot_lo <= c <= robot_hi
+        if use_also and not is_robot:
+            a = also_robot[i]
+            is_robot = robot_lo <= a <= robot_hi
+        if is_robot:
+            robot[nr] = i
+            nr += 1
+        elif c == kept_code and pz[i] >= min_height:
+            keep[nk] = i
+            nk += 1
+    return keep[:nk], robot[:nr]
+
+
+class Perception:
+    """Robot removal and downsampling of depth frames for the controller."""
+
+    def __init__(self, model: RobotModel, config: Config, method: str | None = None,
+                 remove_at: str = "both", voxel: float | None = None) -> None:
+        if remove_at not in REMOVE_AT:
+            raise PerceptionError(f"--remove-at: {remove_at!r} is not one of "
+                                  f"{', '.join(REMOVE_AT)}")
+        self.filter = RobotFilter.from_config(model, config, method)
+        self.method = self.filter.method
+        self.remove_at = remove_at
+        self.voxel = config.filter.voxel if voxel is None else float(voxel)
+        self.min_height = config.filter.min_height
+        self._empty = np.zeros((1, 1), np.uint16)
+
+    def __call__(self, depth_mm: NDArray[np.uint16], camera: PinholeCamera, T_bd: Array,
+                 q_logged: Array | None, q_replayed: Array,
+                 with_removed: bool = False) -> FrameCloud:
+        """The obstacle cloud of one frame (robot configurations: all joints, model
+        order); ``with_removed`` also returns the removed robot points."""
+        also = self._empty
+        if self.remove_at == "logged":
+            if q_logged is None:
+                raise PerceptionError("remove_at='logged' needs the logged joint state")
+            res = self.filter(depth_mm, camera, T_bd, q_logged)
+        else:
+            res = self.filter(depth_mm, camera, T_bd, q_replayed)
+            same = q_logged is not None and np.array_equal(q_logged, q_replayed)
+            if self.remove_at == "both" and q_logged is not None and not same:
+                also, _ = self.filter.label_cloud(res.cloud, camera, T_bd, q_logged)
+        points = res.cloud.points
+        keep, robot = _select(res.labels, points, also.ravel(), also is not self._empty,
+                              self.min_height, lab.KEPT, lab.ROBOT_MIN, lab.ROBOT_MAX)
+        flat = points.reshape(-1, 3)
+        gone = voxel_downsample(flat[robot], self.voxel) if with_removed else None
+        return FrameCloud(voxel_downsample(flat[keep], self.voxel), len(keep), len(robot),
+                          gone)

@@ -1,0 +1,168 @@
+"""Replays: exact reproduction of closed-loop recordings, determinism, batches,
+and bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hri_tools.config import Config
+from hri_tools.logs import LogReader
+from hri_tools.replay.report import ReplayJob, run_job, run_many
+from hri_tools.replay.run import ReplayError, ReplayOptions, replay_log
+
+HRI = [sys.executable, "-m", "cli.main"]
+
+
+def test_replay_reproduces_the_closed_loop_recording(closed_loop_log):
+    run = replay_log(closed_loop_log)
+    traj = LogReader(closed_loop_log).joint_states()
+    n = len(run.q)
+    assert n == len(traj.stamps_ns) - 1  # every cycle the recorder commanded
+    assert np.abs(traj.position[:n] - run.q).max() <= 1e-9
+    assert len(run.frames.t) == 45 and not run.skipped
+    assert run.extrinsics.startswith("tf_static")
+
+
+def test_other_gains_change_the_trajectory(closed_loop_log):
+    base = replay_log(closed_loop_log, options=ReplayOptions(task="circle"))
+    cfg = dataclasses.replace(Config(), controller=dataclasses.replace(
+        Config().controller, k_p=10.0))
+    other = replay_log(closed_loop_log, cfg, ReplayOptions(task="circle"))
+    assert np.abs(base.q - other.q).max() > 1e-5  # identical runs would differ by 0
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_outputs_are_byte_identical(closed_loop_log, tmp_path):
+    outs = []
+    for k in range(2):
+        d = tmp_path / f"run{k}"
+        run_job(ReplayJob(str(closed_loop_log), str(d), Config(), ReplayOptions()))
+        outs.append(d)
+    for name in ("metrics.json", "replay.mcap", "distances.png", "errors.png"):
+        assert _digest(outs[0] / name) == _digest(outs[1] / name), name
+    m = json.loads((outs[0] / "metrics.json").read_text())
+    assert m["config_digest"] == Config().digest()
+    assert m["versions"]["hri"]
+    meta = LogReader(outs[0] / "replay.mcap").hri_metadata
+    assert meta["config_digest"] == Config().digest()
+
+
+def test_replay_mcap_has_the_replayed_robot_and_clouds(closed_loop_log, tmp_path):
+    run_job(ReplayJob(str(closed_loop_log), str(tmp_path), Config(), ReplayOptions(),
+                      figures=False))
+    r = LogReader(tmp_path / "replay.mcap")
+    for topic in ("/joint_states", "/tf", "/tf_static", "/replay/obstacles", "/replay/removed",
+                  "/replay/ee_path", "/replay/ee_pose", "/replay/reference_pose"):
+        assert topic in r.topics, topic
+    removed = list(r.pointclouds("/replay/removed"))
+    assert len(removed) == 45 and all(len(c.points) > 100 for c in removed)
+
+
+def test_jobs_and_dask_give_the_serial_results(closed_loop_log, circle_log, tmp_path):
+    def jobs(tag):
+        return [ReplayJob(str(p), str(tmp_path / tag / p.stem), Config(), ReplayOptions(),
+                          figures=False) for p in (closed_loop_log, circle_log)]
+
+    serial = run_many(jobs("serial"))
+    pooled = run_many(jobs("pool"), n_jobs=2)
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dasked = run_many(jobs("dask"), dask_address=cluster.scheduler_address)
+    for tag in ("pool", "dask"):
+        for p in (closed_loop_log, circle_log):
+            a = (tmp_path / "serial" / p.stem / "metrics.json").read_bytes()
+            b = (tmp_path / tag / p.stem / "metrics.json").read_bytes()
+            assert a == b, (tag, p.name)
+    assert [r["runs"] for r in serial] == [r["runs"] for r in pooled] == \
+        [r["runs"] for r in dasked]
+
+
+def _copy_without(src: Path, dst: Path, drop: set[str]) -> Path:
+    """A copy of log ``src`` without the topics in ``drop`` (plain mcap library)."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with open(src, "rb") as f_in, open(dst, "wb") as f_out:
+        reader = make_reader(f_in)
+        w = Writer(f_out)
+        w.start(profile="ros2", library="test")
+        for md in reader.iter_metadata():
+            w.add_metadata(md.name, md.metadata)
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, msg in reader.iter_messages():
+            if channel.topic in drop:
+                continue
+            if schema.id not in schemas:
+                schemas[schema.id] = w.register_schema(schema.name, schema.encoding,
+                                                       schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = w.register_channel(channel.topic,
+                                                          channel.message_encoding,
+                                                          schemas[schema.id])
+            w.add_message(channels[channel.id], msg.log_time, msg.data, msg.publish_time)
+        w.finish()
+    return dst
+
+
+@pytest.mark.parametrize(("drop", "message"), [
+    ({"/camera/depth/image_raw", "/camera/depth/camera_info"}, "no /camera/depth/image_raw"),
+    ({"/joint_states"}, "no /joint_states"),
+    ({"/tf_static", "/ground_truth/camera_pose"}, "no extrinsics"),
+])
+def test_bad_logs_one_line_exit_2(closed_loop_log, tmp_path, drop, message):
+    bad = _copy_without(closed_loop_log, tmp_path / "bad.mcap", drop)
+    r = run_cli("replay", str(bad), "-o", str(tmp_path / "out"))
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([*HRI, *args], capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--task", "spiral"], "--task"),
+    (["--method", "boxes"], "--method"),
+])
+def test_unknown_method_or_task(closed_loop_log, tmp_path, args, message):
+    r = run_cli("replay", str(closed_loop_log), "-o", str(tmp_path), *args)
+    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_truncated_log_replays_what_is_readable(closed_loop_log, tmp_path):
+    data = closed_loop_log.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    r = run_cli("replay", str(cut), "-o", str(tmp_path / "out"), "--no-figures", "--json")
+    assert r.returncode == 1, r.stderr
+    assert "readable messages" in r.stderr and "Traceback" not in r.stderr
+    out = json.loads(r.stdout)["results"][0]
+    assert 0 < out["replayed_s"] < 1.5
+    assert (tmp_path / "out" / "metrics.json").is_file()
+
+
+def test_missing_log_file(tmp_path):
+    r = run_cli("replay", str(tmp_path / "nope.mcap"))
+    assert r.returncode == 2 and "no such file" in r.stderr
+
+
+def test_option_errors_in_the_library(closed_loop_log):
+    with pytest.raises(ReplayError, match="--task"):
+        replay_log(closed_loop_log, options=ReplayOptions(task="spiral"))
+    with pytest.raises(ReplayError, match="empty time range"):
+        replay_log(closed_loop_log, options=ReplayOptions(start=1.0, end=0.5))
