@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import tempfile
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,6 +92,7 @@ class ReplayRun:
     obstacle_clouds: list[Array] = field(default_factory=list)  # per processed frame
     removed_clouds: list[Array] = field(default_factory=list)
     T_bd: Array | None = None  # a constant T_bd, when the extrinsics give one
+    timing: dict[str, float] = field(default_factory=dict)  # wall s per stage (not in outputs)
 
 
 def _open(path: Path, stack_: contextlib.ExitStack) -> tuple[LogReader, str]:
@@ -163,6 +165,7 @@ def replay_log(path: str | Path, config: Config | None = None,
     if opt.task not in tasks.TASKS:
         raise ReplayError(f"--task: {opt.task!r} is not one of {', '.join(tasks.TASKS)}")
     tol_ns = round(opt.tolerance_ms * 1e6)
+    t_setup = time.perf_counter()
     with contextlib.ExitStack() as es:
         reader, truncated = _open(path, es)
         for topic in (schemas.DEPTH_TOPIC, schemas.JOINT_STATES_TOPIC):
@@ -220,33 +223,47 @@ def replay_log(path: str | Path, config: Config | None = None,
         truth_chain: list[float] = []
         chain_links = set(chain.link_names)
         steps = (end_ns - start_ns) // plant.dt_ns
+        clock = time.perf_counter
+        wall = {"setup": clock() - t_setup, "log": 0.0, "perception": 0.0, "control": 0.0,
+                "plant": 0.0, "ground_truth": 0.0}
         for k in range(int(steps)):
             t_ns = plant.t_ns
             q = plant.q()
             while pending is not None and pending.stamp_ns <= t_ns:
+                c0 = clock()
                 if pending.skipped:
                     skipped.append((pending.stamp_ns / 1e9, pending.skipped))
                 else:
                     assert pending.T_bd is not None
+                    c1 = clock()
                     cloud = loop.see(pending.stamp_ns / 1e9, pending.depth_mm, camera,
                                      pending.T_bd, pending.q, q, keep_clouds)
+                    wall["perception"] += clock() - c1
+                    c0 += clock() - c1
                     if keep_clouds:
                         clouds.append(cloud.points)
                         removed.append(cloud.removed_points)
                 if progress is not None:
                     progress((t_ns - start_ns) / 1e9, (end_ns - start_ns) / 1e9)
                 pending = next(frames, None)
+                wall["log"] += clock() - c0
             if scene is not None and k % TRUTH_EVERY == 0 and scene.obstacles:
+                c0 = clock()
                 d = scene.closest_distances()
                 rows = [i for i, ln in enumerate(d.links) if ln in chain_links]
                 truth_t.append(plant.t)
                 truth_robot.append(float(d.d.min()) if d.d.size else np.inf)
                 truth_chain.append(float(d.d[rows].min()) if rows else np.inf)
+                wall["ground_truth"] += clock() - c0
             qs.append(q.copy())
+            c0 = clock()
             command = loop.command(plant.t, q)
+            c1 = clock()
+            wall["control"] += c1 - c0
             if ctl.stopped:
                 break
             plant.step(command)
+            wall["plant"] += clock() - c1
         ref = ctl.reference
         return ReplayRun(
             log=str(path), label="with avoidance" if opt.avoidance else "without avoidance",
@@ -262,4 +279,4 @@ def replay_log(path: str | Path, config: Config | None = None,
                        for e in getattr(ref, "reached", [])],
             n_waypoints=len(getattr(ref, "points", [])), stop=ctl.stop_message,
             truncated=truncated, joint_names=model.joint_names, metadata=dict(meta),
-            obstacle_clouds=clouds, removed_clouds=removed, T_bd=ext.T_bd)
+            obstacle_clouds=clouds, removed_clouds=removed, T_bd=ext.T_bd, timing=wall)

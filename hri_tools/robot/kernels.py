@@ -115,3 +115,48 @@ def tip_pose_jacobian(fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray
     p[1] = T[1, 3]
     p[2] = T[2, 3]
     return T, point_jacobian(frames, axes, prismatic, frames.shape[0], p)
+
+
+@njit(cache=True)
+def tree_poses(parent: np.ndarray, child: np.ndarray, origin: np.ndarray, axes: np.ndarray,
+               kind: np.ndarray, qi: np.ndarray, q: np.ndarray, n_links: int) -> np.ndarray:
+    """Every link pose of a tree, (2.9)-(2.11): joints in topological order, link 0
+    the root; ``kind`` 0 fixed, 1 revolute, 2 prismatic; ``qi`` the joint's
+    position in ``q``. Returns (n_links, 4, 4)."""
+    out = np.empty((n_links, 4, 4))
+    for r in range(4):
+        for c in range(4):
+            out[0, r, c] = 1.0 if r == c else 0.0
+    A = np.empty((4, 4))
+    M = np.empty((4, 4))
+    for j in range(parent.shape[0]):
+        _mul_rigid(out[parent[j]], origin[j], A)
+        if kind[j] == 0:
+            out[child[j]] = A
+            continue
+        v = q[qi[j]]
+        if not np.isfinite(v):
+            raise ValueError("joint values must be finite")
+        x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
+        for r in range(4):
+            for c in range(4):
+                M[r, c] = 1.0 if r == c else 0.0
+        if kind[j] == 2:
+            M[0, 3] = x * v
+            M[1, 3] = y * v
+            M[2, 3] = z * v
+        else:
+            c_ = np.cos(v)
+            s = np.sin(v)
+            w = 1.0 - c_
+            M[0, 0] = c_ + x * x * w
+            M[0, 1] = x * y * w - z * s
+            M[0, 2] = x * z * w + y * s
+            M[1, 0] = y * x * w + z * s
+            M[1, 1] = c_ + y * y * w
+            M[1, 2] = y * z * w - x * s
+            M[2, 0] = z * x * w - y * s
+            M[2, 1] = z * y * w + x * s
+            M[2, 2] = c_ + z * z * w
+        _mul_rigid(A, M, out[child[j]])
+    return out

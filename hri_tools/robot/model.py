@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.config import RobotConfig, Segment
-from hri_tools.geometry.transforms import axis_angle_to_matrix, homogeneous
+from hri_tools.robot import kernels
 from hri_tools.robot.chain import Chain
 from hri_tools.robot.errors import RobotError
 from hri_tools.robot.stand_in import URDF_PATH
@@ -52,6 +52,19 @@ class RobotModel:
                 order.append(j)
                 stack.append(j.child)
         self._order = tuple(order)
+        link_index = {self.root: 0}
+        for j in order:
+            link_index[j.child] = len(link_index)
+        self._tree_links = tuple(link_index)
+        movable_index = {j.name: i for i, j in enumerate(j for j in desc.joints if j.movable)}
+        self._tree = (
+            np.array([link_index[j.parent] for j in order], dtype=np.int64),
+            np.array([link_index[j.child] for j in order], dtype=np.int64),
+            np.ascontiguousarray(np.array([j.origin for j in order]).reshape(-1, 4, 4)),
+            np.ascontiguousarray(np.array([j.axis for j in order]).reshape(-1, 3)),
+            np.array([0 if not j.movable else 2 if j.type == "prismatic" else 1
+                      for j in order], dtype=np.int64),
+            np.array([movable_index.get(j.name, 0) for j in order], dtype=np.int64))
         movable = [j for j in desc.joints if j.movable]
         self.joints: tuple[Joint, ...] = tuple(movable)
         self.joint_names: tuple[str, ...] = tuple(j.name for j in movable)
@@ -109,18 +122,12 @@ class RobotModel:
     # ------------------------------------------------------------------ tree FK
     def link_poses(self, q: ArrayLike) -> dict[str, Array]:
         """Pose (4×4, root frame) of every link, (2.9)-(2.11) over the tree."""
-        q = self.check_q(q)
-        poses: dict[str, Array] = {self.root: np.eye(4)}
-        for j in self._order:
-            T = poses[j.parent] @ j.origin
-            if j.movable:
-                v = q[self._index[j.name]]
-                if j.type == "prismatic":
-                    T = T @ homogeneous(None, j.axis * v)
-                else:
-                    T = T @ homogeneous(axis_angle_to_matrix(j.axis, v))
-            poses[j.child] = T
-        return poses
+        q = np.ascontiguousarray(self.check_q(q))
+        try:
+            arr = kernels.tree_poses(*self._tree, q, len(self._tree_links))
+        except ValueError:
+            raise RobotError(f"robot {self.name}: joint values must be finite") from None
+        return dict(zip(self._tree_links, arr, strict=True))
 
     def segments(self, q: ArrayLike, table: Mapping[str, Segment] | None = None,
                  poses: Mapping[str, Array] | None = None) -> Segments:
