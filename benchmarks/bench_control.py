@@ -17,8 +17,12 @@ The table gives the median µs per cycle over ``cycles`` cycles (best median of
 3 repeats), cycles per second and the factor over real time at 500 Hz.
 
 The last rows run ``hri simulate``'s loop (``run_scenario``, sim5: circle,
-links + EE, 3 point obstacles) for ``--sim-seconds`` of simulated time on the
-pybullet plant, inner velocity loop and kinematic mode: plant included.
+links + EE, 3 point obstacles, ground-truth distances at 20 Hz) for
+``--sim-seconds`` (default 60) of simulated time at 500 Hz, plant included, on
+each plant of ``hri simulate --plant``: ``inner_loop`` (the default: the joint
+velocity loop in closed form), ``pybullet`` (the same loop through pybullet's
+inverse and forward dynamics) and ``kinematic``: wall time of the whole run
+(set-up, the loop, stacking the records) per cycle, best of 3.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import argparse
 import platform
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -37,6 +42,16 @@ from hri_tools.robot.ik import solve_ik
 
 P0 = np.array([0.816, 0.656, 1.337])
 DT = 1.0 / 500.0
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "cpu"
 
 
 def _median_us(samples: list[int]) -> float:
@@ -91,24 +106,22 @@ def bench_pink(chain, q0, cycles: int, repeats: int) -> tuple[str, float]:
     return f"pink {pink.__version__} + daqp, no obstacles", best
 
 
-def bench_simulation(mode: str, seconds: float) -> tuple[str, float]:
-    import dataclasses
-
+def bench_simulation(plant: str, seconds: float, repeats: int = 1) -> tuple[str, float]:
     from hri_tools.replay.simulate import run_scenario
-    from hri_tools.sim.scenarios import load_scenario
 
-    sc = dataclasses.replace(load_scenario("sim5"), plant_mode=mode)
-    t0 = time.perf_counter()
-    run = run_scenario(sc, avoidance=True, duration=seconds)
-    wall = time.perf_counter() - t0
-    return (f"simulate sim5 ({mode} plant), {seconds:g} s", wall / len(run.records["t"]) * 1e6)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run = run_scenario("sim5", avoidance=True, duration=seconds, plant=plant)
+        best = min(best, (time.perf_counter() - t0) / len(run.records["t"]) * 1e6)
+    return f"simulate sim5, {plant} plant, {seconds:g} s", best
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--smoke", action="store_true", help="tiny run for CI")
     ap.add_argument("--cycles", type=int, default=5000)
-    ap.add_argument("--sim-seconds", type=float, default=20.0)
+    ap.add_argument("--sim-seconds", type=float, default=60.0)
     args = ap.parse_args()
     cycles, repeats, sizes = (50, 1, (0, 10)) if args.smoke else (args.cycles, 3,
                                                                    (0, 100, 1000))
@@ -121,12 +134,13 @@ def main() -> None:
                                                              cycles, repeats))
             for n in sizes]
     rows.append(bench_pink(chain, q0, cycles, repeats))
-    for mode in ("inner_loop", "kinematic"):
-        rows.append(bench_simulation(mode, 0.2 if args.smoke else args.sim_seconds))
+    bench_simulation("inner_loop", 0.1)  # compile the plant's kernels before timing
+    plants = ("inner_loop", "pybullet") if args.smoke else ("inner_loop", "pybullet", "kinematic")
+    for plant in plants:
+        rows.append(bench_simulation(plant, 0.2 if args.smoke else args.sim_seconds, repeats))
     print(f"# one control cycle, 8 joints, pose task (m = 6), {cycles} cycles, best median "
           f"of {repeats}")
-    print(f"# machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
-          f"python {platform.python_version()}")
+    print(f"# machine: {platform.machine()}, {_cpu()}, python {platform.python_version()}")
     print(f"| {'implementation':<40} | {'µs / cycle':>10} | {'cycles / s':>10} | "
           f"{'× real time at 500 Hz':>21} |")
     print(f"| {'-' * 40} | {'-' * 10}: | {'-' * 10}: | {'-' * 21}: |")

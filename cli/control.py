@@ -22,20 +22,30 @@ def _fmt(v: object, unit: str = "", digits: int = 3) -> str:
 @click.command("simulate")
 @click.option("--scenario", required=True, help="sim1 … sim6 (or another scenario name/file).")
 @click.option("--no-avoidance", "no_avoidance", is_flag=True,
-              help="Run without the repulsive fields (links, EE, Algorithm I).")
+              help="Run without the repulsive fields (links, EE, Algorithm I); the §3.4 "
+                   "tracking → regulation switch stays on.")
 @click.option("--compare", is_flag=True, help="Run with and without avoidance.")
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), default=None,
               help="Directory for metrics.json and the figures (default: simulate-SCENARIO).")
 @click.option("--duration", type=float, default=None,
               help="Simulated seconds (default: the scenario's duration).")
 @click.option("--no-figures", "no_figures", is_flag=True, help="Write metrics.json only.")
+@click.option("--plant", type=click.Choice(["inner_loop", "pybullet", "kinematic"]),
+              default=None,
+              help="inner_loop (default): the joint velocity loop in closed form; pybullet: "
+                   "the same loop through pybullet's inverse + forward dynamics (equal to "
+                   "rounding, slower); kinematic: θ ← θ + u dt (3.1).")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
               help="YAML configuration merged over the defaults (controller, robot).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics (no time series).")
 def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str | None,
-                 duration: float | None, no_figures: bool, config_path: str | None,
-                 as_json: bool) -> None:
-    """Run a Table 3.1 simulation: the controller on the simulated robot at 500 Hz."""
+                 duration: float | None, no_figures: bool, plant: str | None,
+                 config_path: str | None, as_json: bool) -> None:
+    """Run a Table 3.1 simulation: the controller on the simulated robot at 500 Hz.
+
+    --no-avoidance turns off both repulsive fields and Algorithm I; the §3.4
+    tracking → regulation switch stays on (it is part of the task), so that
+    --compare isolates the fields."""
     from hri_tools.errors import InputError
     from hri_tools.replay.sim_report import simulate, summary
 
@@ -59,12 +69,12 @@ def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str |
             bar.update(tasks[label], completed=done, total=total)
 
         metrics = simulate(scenario, out_dir, mode=mode, config=config, duration=duration,
-                           figures=not no_figures, progress=progress)
+                           figures=not no_figures, plant=plant, progress=progress)
     s = summary(metrics)
     if as_json:
         emit_json(s | {"output": out_dir})
         return
-    t = Table(title=f"{s['scenario']}: {s['description']}")
+    t = Table(title=f"{s['scenario']}: {s['description']} ({s['plant']} plant)")
     t.add_column("metric")
     for label in s["runs"]:
         t.add_column(label.replace("_", " "), justify="right")

@@ -20,7 +20,7 @@ from hri_tools.control.link_repulsion import (
     repulsion_gain,
 )
 from hri_tools.control.pseudo_inverse import null_space_term, weighted_pseudo_inverse
-from hri_tools.control.record import CycleRecord, stack
+from hri_tools.control.record import CycleRecord, RecordLayout, stack
 from hri_tools.control.safety import (
     first_non_finite,
     manipulability,
@@ -57,6 +57,7 @@ __all__ = [
     "JointLimitWeight",
     "LinkRepulsion",
     "LinkSegments",
+    "RecordLayout",
     "Reference",
     "Regulation",
     "SampledPath",

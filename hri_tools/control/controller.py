@@ -12,6 +12,10 @@ One cycle, inputs θ (n), obstacle points (N, 3) in the base frame, t, dt:
 6. W(θ) (3.11), σ (link repulsion), u = J_w† v + (I − J_w† J) W⁻¹ σ (3.28).
 7. Safety: NaN/inf → u = 0, latched; scale the whole u to the position and
    velocity limits. A :class:`Status` set per cycle.
+
+Steps 1-2 and 4-7 run compiled (:mod:`hri_tools.control.fused`), each through
+the function of its equation; step 3 and the setpoint are Python (the task
+objects), between the two kernels.
 """
 
 from __future__ import annotations
@@ -24,40 +28,24 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.config import Config, ControllerConfig, Segment
-from hri_tools.control.direction_change import change_direction
-from hri_tools.control.ee_repulsion import ee_repulsion_t
+from hri_tools.control import fused
 from hri_tools.control.errors import ControlInputError
-from hri_tools.control.joint_limit_weight import JointLimitWeight, near_limit
-from hri_tools.control.law import Terms, control_law
+from hri_tools.control.joint_limit_weight import JointLimitWeight
+from hri_tools.control.law import Terms
 from hri_tools.control.link_repulsion import LinkSegments
-from hri_tools.control.record import CycleRecord
-from hri_tools.control.safety import (
-    first_non_finite,
-    manipulability,
-    position_scale,
-    velocity_scale,
-)
+from hri_tools.control.record import CycleRecord, RecordLayout
+from hri_tools.control.safety import first_non_finite
 from hri_tools.control.status import Status
 from hri_tools.control.tasks.base import Reference
 from hri_tools.control.tasks.obstacle_switch import TrackingSwitch
-from hri_tools.control.tasks.orientation import orientation_error, orientation_velocity
-from hri_tools.control.tasks.position import position_error, position_velocity
-from hri_tools.geometry import quaternion as quat_mod
+from hri_tools.control.tasks.position import gain_matrix
 from hri_tools.robot.chain import Chain
 from hri_tools.robot.model import RobotModel
 
 Array = NDArray[np.float64]
 
-_EE_OBSTACLE = int(Status.EE_OBSTACLE)
-_LINK_OBSTACLE = int(Status.LINK_OBSTACLE)
 _WAYPOINT_REACHED = int(Status.WAYPOINT_REACHED)
 _REGULATING = int(Status.REGULATING)
-_DIRECTION_CHANGED = int(Status.DIRECTION_CHANGED)
-_NEAR_JOINT_LIMIT = int(Status.NEAR_JOINT_LIMIT)
-_SINGULAR_STOP = int(Status.SINGULAR_STOP)
-_INVALID_VALUE = int(Status.INVALID_VALUE)
-_JOINT_BOUND = int(Status.JOINT_BOUND)
-_VELOCITY_SCALED = int(Status.VELOCITY_SCALED)
 
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
@@ -77,6 +65,16 @@ class ControllerOptions:
     velocity_limit_scale: float = 1.0
     near_limit_margin: float = 0.1
     switch_hysteresis: float = 0.0
+
+
+def _terms_mask(terms: Terms, nearest: bool) -> int:
+    return ((fused.T_JOINT_LIMITS if terms.joint_limits else 0)
+            | (fused.T_LINK_REPULSION if terms.link_repulsion else 0)
+            | (fused.T_EE_REPULSION if terms.ee_repulsion else 0)
+            | (fused.T_DIRECTION_CHANGE if terms.direction_change else 0)
+            | (fused.T_POSITION_GUARD if terms.position_guard else 0)
+            | (fused.T_VELOCITY_LIMITS if terms.velocity_limits else 0)
+            | (fused.T_NEAREST if nearest else 0))
 
 
 class Controller:
@@ -104,10 +102,51 @@ class Controller:
         self.reference = reference
         self.m = 6 if c.task == "pose" else 3
         self.links = LinkSegments(chain, segments, c.eta_lim, c.k_lo, c.obstacles)
-        self.weight = JointLimitWeight(chain.lower, chain.upper)
+        JointLimitWeight(chain.lower, chain.upper)  # raises on unusable limits
         self.switch = TrackingSwitch(c.rho, self.options.switch_hysteresis)
         self.v_limit = chain.velocity * self.options.velocity_limit_scale
+        self.layout = RecordLayout(chain.n, len(self.links.names))
+        self._setup_kernels()
         self.reset()
+
+    def _setup_kernels(self) -> None:
+        """Constant arrays and scalars of the compiled cycle."""
+        c, ch = self.config, self.chain
+        try:
+            K_p, K_o = gain_matrix(c.k_p), gain_matrix(c.k_o)
+        except ValueError as exc:
+            raise ControlInputError(f"controller: {exc}") from None
+        self._K_p, self._K_o = K_p, K_o
+        tip = ch.link(ch.tip)
+        if tip.anchor < 0:
+            raise ControlInputError(f"controller: the tip of chain {ch.name} moves with no joint")
+        self._tip_anchor = int(tip.anchor)
+        self._tip_offset = np.ascontiguousarray(tip.offset, dtype=float)
+        # the chain's compiled-kinematics arrays (robot.kernels' inputs)
+        self._kin = (ch._fixed, ch._axes, ch._prismatic)
+        self._terms_mask = _terms_mask(self.terms, c.obstacles == "nearest")
+        params = np.zeros(fused.N_PARAMS)
+        params[fused.P_K_LO] = c.k_lo
+        params[fused.P_V_MAX] = c.v_max
+        params[fused.P_RHO] = c.rho
+        params[fused.P_B] = c.b
+        params[fused.P_FDOT_MAX] = c.fdot_r_max
+        params[fused.P_C] = c.c
+        params[fused.P_NEAR_MARGIN] = self.options.near_limit_margin
+        params[fused.P_MIN_W] = c.min_manipulability
+        params[fused.P_DAMPING] = c.damping
+        self._params = params
+        self._limits = np.ascontiguousarray(np.vstack([ch.lower, ch.upper, self.v_limit]),
+                                            dtype=float)
+        self._off = self.layout.offsets
+        self._J6 = np.zeros((6, ch.n))
+        # the cycle's state, updated in place by fused.act: the previous f_r (for
+        # ḟ_r), the previous |∂H/∂θ| (for the switch of (3.11)), and whether each is
+        # still missing (first cycle)
+        self._f_r_raw = np.zeros(3)
+        self._f_r_prev = np.zeros(3)
+        self._w_prev = np.zeros(ch.n)
+        self._first = np.ones(2, dtype=np.bool_)
 
     @classmethod
     def from_config(cls, config: Config, reference: Reference, robot: RobotModel | None = None,
@@ -123,10 +162,9 @@ class Controller:
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         """Forget every state: W's previous gradient, ḟ_r, τ, the stop latch, q_d hold."""
-        self.weight.reset()
         self.switch.reset()
         self.reference.reset()
-        self._f_r_prev: Array | None = None
+        self._first[:] = True
         self._q_hold: Array | None = None
         self.stopped: Status = Status.OK
         self.stop_message = ""
@@ -139,14 +177,20 @@ class Controller:
     # ------------------------------------------------------------------ inputs
     def _inputs(self, theta: ArrayLike, obstacles: ArrayLike | None,
                 dt: float) -> tuple[Array, Array]:
-        th = np.asarray(theta, dtype=float).reshape(-1)
+        th = theta
+        if not (isinstance(th, np.ndarray) and th.dtype == np.float64 and th.ndim == 1
+                and th.flags.c_contiguous):
+            th = np.ascontiguousarray(theta, dtype=float).reshape(-1)
         if th.shape[0] != self.chain.n:
             raise ControlInputError(f"controller: expected {self.chain.n} joint values for "
                                     f"chain {self.chain.name}, got {th.shape[0]}")
         if obstacles is None:
             P = np.zeros((0, 3))
         else:
-            P = np.asarray(obstacles, dtype=float)
+            P = obstacles
+            if not (isinstance(P, np.ndarray) and P.dtype == np.float64
+                    and P.flags.c_contiguous):
+                P = np.ascontiguousarray(obstacles, dtype=float)
             if P.ndim == 1 and P.size == 0:
                 P = P.reshape(0, 3)
             if P.ndim != 2 or P.shape[1] != 3:
@@ -157,18 +201,17 @@ class Controller:
         return th, P
 
     def _stopped_record(self, th: Array, t: float, dt: float, status: Status,
-                        message: str, nk: int) -> CycleRecord:
-        n = self.chain.n
-        z = np.zeros(n)
-        nan3 = np.full(3, np.nan)
-        return CycleRecord(
-            t=t, dt=dt, tau=self.switch.tau, status=int(status), regulating=False,
-            waypoint=int(getattr(self.reference, "index", -1)), theta=th.copy(), p=nan3,
-            quat=np.full(4, np.nan), p_d=nan3, pd_dot=nan3, q_d=np.full(4, np.nan), e_p=nan3,
-            e_o=nan3, v_p=nan3, v_o=nan3, f_r=nan3, fdot_r=nan3, f_r_mod=nan3,
-            beta=math.nan, gamma=math.nan, d_ee=math.nan, eta=np.full(nk, np.nan), sigma=z,
-            w_diag=np.ones(n), u_task=z, u_null=z, u=z, manipulability=math.nan, scale=0.0,
-            message=message)
+                        message: str) -> CycleRecord:
+        L = self.layout
+        row = L.empty()
+        sl = L.slices
+        for name, value in (("t", t), ("dt", dt), ("tau", self.switch.tau),
+                            ("status", int(status)), ("regulating", 0.0),
+                            ("waypoint", int(getattr(self.reference, "index", -1))),
+                            ("theta", th), ("sigma", 0.0), ("w_diag", 1.0), ("u_task", 0.0),
+                            ("u_null", 0.0), ("u", 0.0), ("scale", 0.0)):
+            row[sl[name]] = value
+        return CycleRecord(row, L, message)
 
     def _stop(self, flag: Status, message: str) -> None:
         if not self.stopped:
@@ -181,126 +224,73 @@ class Controller:
         """One control cycle: joint velocities u (n) and the cycle's record."""
         th, P = self._inputs(theta, obstacles, dt)
         n = self.chain.n
-        nk = len(self.links.names)
         if self.stopped:
             return np.zeros(n), self._stopped_record(th, t, dt, self.stopped,
-                                                     self.stop_message, nk)
-        if not math.isfinite(float(th.sum())):
+                                                     self.stop_message)
+        row = np.empty(self.layout.size)
+        off = self._off
+        fixed, axes, prismatic = self._kin
+        links = self.links
+        # 1-2. kinematics, distances, both fields
+        outcome, status, n_bad = fused.sense(
+            th, P, row, off, self._J6, self._f_r_raw, fixed, axes, prismatic,
+            self._tip_anchor, self._tip_offset, links._anchors, links._offsets,
+            links.eta_lim, links.n_active, self._terms_mask, self._params)
+        if outcome != fused.SENSE_OK:
+            what = ("the joint angles θ" if outcome == fused.SENSE_BAD_THETA
+                    else f"{n_bad} obstacle point(s)")
             self._stop(Status.INVALID_VALUE,
-                       f"non-finite value in the joint angles θ at t = {t:.6g} s: stopped")
+                       f"non-finite value in {what} at t = {t:.6g} s: stopped")
             return np.zeros(n), self._stopped_record(th, t, dt, self.stopped,
-                                                     self.stop_message, nk)
-        c, terms = self.config, self.terms
-        status = 0
-        # 1. kinematics
-        frames = self.chain.frames(th)
-        T = self.chain.link_pose(th, self.chain.tip, frames)
-        p = T[:3, 3].copy()
-        J6 = self.chain.jacobian_at(th, self.chain.tip, p, frames)
-        quat = quat_mod.from_matrix(T[:3, :3])
-        J = J6 if self.m == 6 else J6[:3]
+                                                     self.stop_message)
+        # 3. task switch (§3.4) and the setpoint
+        sl = self.layout.slices
+        p = row[sl["p"]]
+        quat = row[sl["quat"]]
         if self._q_hold is None:
-            self._q_hold = quat
-
-        # 2. distances (always, for the record) and the EE field
-        Pt = np.ascontiguousarray(P.T)
-        ee = ee_repulsion_t(p, Pt, c.v_max, c.rho, c.b)
-        if ee.n_invalid:
-            self._stop(Status.INVALID_VALUE, f"non-finite value in {ee.n_invalid} obstacle "
-                       f"point(s) at t = {t:.6g} s: stopped")
-            return np.zeros(n), self._stopped_record(th, t, dt, self.stopped,
-                                                     self.stop_message, nk)
-        links = self.links.repulsion_t(th, Pt, frames)
-        if ee.d_min < c.rho:
-            status |= _EE_OBSTACLE
-        if links.active:
-            status |= _LINK_OBSTACLE
-
-        # 3. task switch (§3.4)
+            self._q_hold = quat.copy()
+        reference = self.reference
         regulating = False
-        if self.reference.tracking and terms.task_switch:
-            regulating = self.switch.update(ee.d_min, t)
-        sp = self.reference.setpoint(self.switch.tau, p, quat, t)
-        if getattr(self.reference, "switched", False):
+        if reference.tracking and self.terms.task_switch:
+            regulating = self.switch.update(row[sl["d_ee"]], t)
+        sp = reference.setpoint(self.switch.tau, p, quat, t)
+        if getattr(reference, "switched", False):
             status |= _WAYPOINT_REACHED
         pd_dot, w_d = sp.pd_dot, sp.w_d
         if regulating:
             status |= _REGULATING
             pd_dot, w_d = _ZERO3, None
-
-        # 4. task velocities (3.12)-(3.18), (3.51), Algorithm I
-        e_p = position_error(sp.p_d, p)
-        f_r = ee.f_r if terms.ee_repulsion else np.zeros(3)
-        fdot_r = np.zeros(3) if self._f_r_prev is None else (f_r - self._f_r_prev) / dt
-        self._f_r_prev = f_r
-        f_r_mod, beta, gamma = f_r, math.nan, math.nan
-        if terms.ee_repulsion and terms.direction_change:
-            dc = change_direction(f_r, fdot_r, c.fdot_r_max, c.c)
-            f_r_mod, beta, gamma = dc.f_r_mod, dc.beta, dc.gamma
-            if dc.modified:
-                status |= _DIRECTION_CHANGED
-        v_p = position_velocity(e_p, pd_dot, c.k_p, f_r_mod)
         q_d = sp.q_d if sp.q_d is not None else self._q_hold
-        if self.m == 6:
-            e_o = orientation_error(q_d, quat)
-            v_o = orientation_velocity(e_o, w_d, c.k_o)
-            v = np.concatenate((v_p, v_o))
-        else:
-            e_o = v_o = np.zeros(3)
-            v = v_p
-
-        if near_limit(th, self.chain.lower, self.chain.upper, self.options.near_limit_margin):
-            status |= _NEAR_JOINT_LIMIT
-
-        # 5. manipulability stop (3.39)
-        w = manipulability(J)
-        w_diag = self.weight.update(th) if terms.joint_limits else np.ones(n)
-        sigma = links.sigma if terms.link_repulsion else np.zeros(n)
-        zero_n = np.zeros(n)
-        rec = dict(t=t, dt=dt, tau=self.switch.tau, regulating=regulating,
-                   waypoint=int(getattr(self.reference, "index", -1)), theta=th.copy(), p=p,
-                   quat=quat, p_d=np.array(sp.p_d, dtype=float), pd_dot=np.array(pd_dot),
-                   q_d=q_d, e_p=e_p, e_o=e_o, v_p=v_p, v_o=v_o, f_r=f_r, fdot_r=fdot_r,
-                   f_r_mod=f_r_mod, beta=beta, gamma=gamma, d_ee=ee.d_min, eta=links.eta,
-                   sigma=sigma, w_diag=w_diag, manipulability=w)
-        if w < c.min_manipulability:
-            msg = (f"manipulability w = {w:.3g} below {c.min_manipulability:.3g} at "
-                   f"t = {t:.6g} s: stopped")
-            self._stop(Status.SINGULAR_STOP, msg)
-            return zero_n, CycleRecord(status=int(status | _SINGULAR_STOP),
-                                       u_task=zero_n, u_null=zero_n, u=zero_n, scale=0.0,
-                                       message=msg, **rec)
-
-        # 6. the law (3.28)
-        w_inv = 1.0 / w_diag  # W_ii ≥ 1, or inf (frozen joint) → 0
-        u, u_task, u_null = control_law(J, v, w_inv, sigma if terms.link_repulsion else None,
-                                        c.damping)
-        if not math.isfinite(float(u.sum())):
-            bad = first_non_finite({"task velocity v": v, "link repulsion σ": sigma,
+        # 4-7. task velocities, Algorithm I, w, W, the law, the scalings
+        outcome, status, w = fused.act(
+            row, off, self._J6, self.m, _vec(sp.p_d, 3), _vec(pd_dot, 3), _vec(q_d, 4),
+            _ZERO3 if w_d is None else _vec(w_d, 3), self._f_r_raw, self._f_r_prev,
+            self._w_prev, self._first, self._terms_mask, self._params, self._K_p, self._K_o,
+            self._limits, float(t), float(dt), self.switch.tau, regulating,
+            int(getattr(reference, "index", -1)), status)
+        message = ""
+        if outcome == fused.ACT_SINGULAR:
+            message = (f"manipulability w = {w:.3g} below {self.config.min_manipulability:.3g} "
+                       f"at t = {t:.6g} s: stopped")
+            self._stop(Status.SINGULAR_STOP, message)
+        elif outcome == fused.ACT_INVALID:
+            w_inv = 1.0 / row[sl["w_diag"]]
+            v = np.concatenate((row[sl["v_p"]], row[sl["v_o"]]))[: self.m]
+            bad = first_non_finite({"task velocity v": v, "link repulsion σ": row[sl["sigma"]],
                                     "joint-limit weight W⁻¹": w_inv,
-                                    "task term J_w† v": u_task,
-                                    "null-space term": u_null}) or "control u"
-            msg = f"non-finite value in the {bad} at t = {t:.6g} s: stopped"
-            self._stop(Status.INVALID_VALUE, msg)
-            return zero_n, CycleRecord(status=int(status | _INVALID_VALUE),
-                                       u_task=u_task, u_null=u_null, u=zero_n,
-                                       scale=0.0, message=msg, **rec)
-
-        # 7. scale the whole u
-        scale = 1.0
-        if terms.position_guard:
-            s = position_scale(th, u, dt, self.chain.lower, self.chain.upper)
-            if s < 1.0:
-                status |= _JOINT_BOUND
-                scale = s
-        if terms.velocity_limits:
-            s = velocity_scale(scale * u, self.v_limit)
-            if s < 1.0:
-                status |= _VELOCITY_SCALED
-                scale *= s
-        if scale < 1.0:
-            u = scale * u
-        if self.reference.tracking:
+                                    "task term J_w† v": row[sl["u_task"]],
+                                    "null-space term": row[sl["u_null"]]}) or "control u"
+            message = f"non-finite value in the {bad} at t = {t:.6g} s: stopped"
+            self._stop(Status.INVALID_VALUE, message)
+        elif reference.tracking:
             self.switch.tick(dt)
-        return u, CycleRecord(status=int(status), u_task=u_task, u_null=u_null, u=u,
-                              scale=scale, message="", **rec)
+        u = row[sl["u"]].copy()
+        return u, CycleRecord(row, self.layout, message)
+
+
+def _vec(x: ArrayLike, size: int) -> Array:
+    """``x`` as a C-contiguous float64 vector (no copy when it already is one)."""
+    if (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (size,)
+            and x.flags.c_contiguous):
+        return x
+    return np.ascontiguousarray(x, dtype=float).reshape(size)

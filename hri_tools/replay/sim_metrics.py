@@ -38,7 +38,7 @@ def run_metrics(run: SimulationRun) -> dict[str, Any]:
     eta_min = np.min(eta, axis=1) if eta.size else np.full(len(t), np.inf)
     out: dict[str, Any] = {
         "scenario": run.scenario, "avoidance": run.avoidance,
-        "terms": dataclasses.asdict(run.terms), "control": run.control,
+        "terms": dataclasses.asdict(run.terms), "plant": run.plant, "control": run.control,
         "task": run.task["type"], "dt": run.dt, "cycles": len(t),
         "simulated_s": float(len(t) * run.dt), "stopped": run.stop or None,
         "position_error": _stats(e_p),
@@ -65,7 +65,7 @@ def run_metrics(run: SimulationRun) -> dict[str, Any]:
     d_ee = R["d_ee"]
     out["min_ee_obstacle_distance"] = (_finite(float(np.nanmin(d_ee)))
                                        if np.isfinite(d_ee).any() else None)
-    out["ground_truth_min_distance"] = (float(run.truth_min.min())
+    out["ground_truth_min_distance"] = (_finite(float(run.truth_min.min()))
                                         if run.truth_min.size else None)
     # switches and the recovery of the tracking error after each resume
     resumes = []

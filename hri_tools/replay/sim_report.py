@@ -12,7 +12,7 @@ from hri_tools.atomic import write_text
 from hri_tools.config import Config
 from hri_tools.replay.sim_figures import plot_run_figures
 from hri_tools.replay.sim_metrics import compare, run_metrics
-from hri_tools.replay.simulate import SimulateError, run_scenario
+from hri_tools.replay.simulate import SimulateError, plant_for, run_scenario
 from hri_tools.sim.scenarios import load_scenario
 
 MODES = ("avoidance", "no_avoidance", "compare")
@@ -20,23 +20,30 @@ MODES = ("avoidance", "no_avoidance", "compare")
 
 def simulate(scenario: str, out_dir: str | Path, *, mode: str = "avoidance",
              config: Config | None = None, duration: float | None = None,
-             figures: bool = True,
+             figures: bool = True, plant: str | None = None,
              progress: Callable[[str, int, int], None] | None = None) -> dict[str, Any]:
-    """Run ``scenario`` (``mode``: with avoidance, without, or both) and write
-    ``out_dir/metrics.json`` (+ PNGs). Returns the metrics (with the time series)."""
+    """Run ``scenario`` (``mode``: with avoidance, without, or both) on ``plant``
+    (see :func:`~hri_tools.replay.simulate.plant_for`) and write
+    ``out_dir/metrics.json`` (+ PNGs). Returns the metrics (with the time series).
+
+    Without avoidance both repulsive fields and Algorithm I are off; the §3.4
+    tracking → regulation switch stays as the scenario sets it (it is part of
+    the task), so that ``compare`` isolates the fields."""
     if mode not in MODES:
         raise SimulateError(f"simulate: mode {mode!r} is not one of {', '.join(MODES)}")
     sc = load_scenario(scenario)
+    plant = plant_for(sc, plant)
     flags = {"avoidance": [True], "no_avoidance": [False], "compare": [True, False]}[mode]
     runs = []
     for av in flags:
         label = "avoidance" if av else "no_avoidance"
         cb = (lambda d, t, label=label: progress(label, d, t)) if progress else None
         runs.append(run_scenario(sc, avoidance=av, config=config, duration=duration,
-                                 progress=cb))
+                                 plant=plant, progress=cb))
     metrics = {"avoidance" if r.avoidance else "no_avoidance": run_metrics(r) for r in runs}
     out: dict[str, Any] = {"scenario": sc.name, "description": sc.description,
-                           "source": sc.source, "mode": mode, "runs": metrics}
+                           "source": sc.source, "mode": mode, "plant": plant,
+                           "runs": metrics}
     if mode == "compare":
         out["comparison"] = compare(metrics["avoidance"], metrics["no_avoidance"])
     out_dir = Path(out_dir)

@@ -6,6 +6,12 @@ and the obstacle centres (point obstacles, "perfectly detected" as in the
 dissertation's simulations), and applies u to the plant for one period. The
 run ends at the scenario's duration or when the controller stops (singular
 stop, invalid value).
+
+The plant (:data:`PLANTS`): ``inner_loop`` (default) is the velocity loop of
+Fig. 3.1 in closed form, θ̇_{k+1} = (1 − α) θ̇_k + α u_k with α = K dt = 0.5,
+θ_{k+1} = θ_k + θ̇_{k+1} dt (``Plant(dynamics="analytic")``); ``pybullet`` is the
+same loop through pybullet's inverse and forward dynamics (equal to rounding,
+five times slower); ``kinematic`` is θ_{k+1} = θ_k + u_k dt (3.1).
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from hri_tools.control.record import stack
 from hri_tools.errors import InputError
 from hri_tools.robot import RobotModel, load_robot
 from hri_tools.sim.obstacles import PointObstacle
+from hri_tools.sim.paths import KeyframePath, StaticPath
 from hri_tools.sim.scenarios import Scenario, load_scenario
 from hri_tools.sim.scene import Scene
 
@@ -31,6 +38,13 @@ Array = NDArray[np.float64]
 RATE_HZ = 500.0
 TRUTH_EVERY = 25  # ground-truth (pybullet) distances every 25 cycles: 20 Hz
 
+#: ``hri simulate --plant`` → (Plant mode, Plant dynamics)
+PLANTS: dict[str, tuple[str, str]] = {
+    "inner_loop": ("inner_loop", "analytic"),
+    "pybullet": ("inner_loop", "pybullet"),
+    "kinematic": ("kinematic", "analytic"),
+}
+
 
 class SimulateError(InputError):
     """A scenario cannot be simulated with the controller (wrong kind, no task)."""
@@ -38,14 +52,17 @@ class SimulateError(InputError):
 
 @dataclass
 class SimulationRun:
-    """One run: the stacked cycle records (:func:`hri_tools.control.record.stack`),
-    the obstacle centres per cycle (T, K, 3), the ground-truth surface distance
-    (pybullet collision geometry) between the controlled chain's links and the
-    obstacles at 20 Hz, the controller's events, and how it ended."""
+    """One run: the plant (a :data:`PLANTS` key), the stacked cycle records
+    (:func:`hri_tools.control.record.stack`), the obstacle centres per cycle
+    (T, K, 3), the ground-truth surface distance (pybullet collision geometry)
+    between the controlled chain's links and the obstacles at 20 Hz, the
+    controller's events, how it ended, and in how many cycles the plant had to
+    scale the command further (``plant_scaled``; the controller already scales)."""
 
     scenario: str
     avoidance: bool
     terms: Terms
+    plant: str
     control: str
     task: dict[str, Any]
     dt: float
@@ -85,19 +102,53 @@ def terms_for(scenario: Scenario, avoidance: bool) -> Terms:
     avoidance list, EE repulsion and Algorithm I if ``ee`` is; with ``avoidance``
     False neither field. The §3.4 switch is part of the task (the scenario's
     ``switch_on_obstacle``), the same in both runs, so that a comparison isolates
-    the repulsive fields."""
+    the repulsive fields: without avoidance the tracking still pauses while an
+    obstacle is within ρ of the EE."""
     av = scenario.task.get("avoidance", ["links", "ee"]) if avoidance else []
     return Terms(link_repulsion="links" in av, ee_repulsion="ee" in av,
                  direction_change="ee" in av,
                  task_switch=bool(scenario.task.get("switch_on_obstacle", False)))
 
 
+def obstacle_centres(obstacles: list[PointObstacle], steps: int, dt: float) -> Array:
+    """Centres (steps, K, 3) of point obstacles at t = k dt, equal to the
+    translations of ``Scene.obstacle_poses()`` at those times.
+
+    Static paths are evaluated once, keyframe paths that hold their ends in one
+    vectorised ``np.interp`` per axis (the same element-wise arithmetic), any
+    other path at each time."""
+    ts = np.arange(steps) * dt
+    out = np.empty((steps, len(obstacles), 3))
+    for j, o in enumerate(obstacles):
+        path = o.path
+        if isinstance(path, StaticPath):
+            out[:, j] = path.position(0.0)
+        elif isinstance(path, KeyframePath) and path.repeat == "hold":
+            for i in range(3):
+                out[:, j, i] = np.interp(ts, path.times, path.points[:, i])
+        else:
+            for k, t in enumerate(ts.tolist()):
+                out[k, j] = path.position(t)
+    return out
+
+
+def plant_for(scenario: Scenario, plant: str | None) -> str:
+    """The :data:`PLANTS` entry to use: ``plant``, or the scenario's plant mode
+    (``inner_loop`` → the closed-form inner loop)."""
+    name = plant if plant is not None else scenario.plant_mode
+    if name not in PLANTS:
+        raise SimulateError(f"simulate: plant {name!r} is not one of {', '.join(PLANTS)}")
+    return name
+
+
 def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
                  config: Config | None = None, robot: RobotModel | None = None,
-                 duration: float | None = None,
+                 duration: float | None = None, plant: str | None = None,
                  progress: Callable[[int, int], None] | None = None) -> SimulationRun:
-    """Run ``scenario`` (a name or a parsed one) with or without avoidance."""
+    """Run ``scenario`` (a name or a parsed one) with or without avoidance on
+    ``plant`` (a :data:`PLANTS` key; default: see :func:`plant_for`)."""
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    plant_name = plant_for(sc, plant)
     config = config if config is not None else Config()
     robot = robot if robot is not None else load_robot(config.robot)
     if sc.chain not in robot.chain_names:
@@ -116,31 +167,33 @@ def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
     terms = terms_for(sc, avoidance)
     ctl = Controller(robot.chain(sc.chain), config.robot.segments, reference_for(sc), cc,
                      terms)
-    scene = Scene(obstacles, world=sc.world, mode=sc.plant_mode, dt=dt, model=robot,
-                  noise=False, rgb=False)
+    mode, dynamics = PLANTS[plant_name]
+    scene = Scene(obstacles, world=sc.world, mode=mode, dt=dt, model=robot, noise=False,
+                  rgb=False, dynamics=dynamics)
     try:
         scene.reset(sc.q0_vector(robot))
         idx = robot.chain_indices(sc.chain)
         chain_links = set(robot.chain(sc.chain).link_names)
         steps = round((duration if duration is not None else sc.duration) * RATE_HZ)
-        recs, pts, truth_t, truth_min = [], [], [], []
+        centres = obstacle_centres(obstacles, steps, dt)
+        recs, truth_t, truth_min = [], [], []
+        truth_rows: list[int] | None = None
         plant_scaled = 0
+        plant_obj = scene.plant
         for k in range(steps):
             t = k * dt
-            q = scene.plant.q()
-            P = np.array([T[:3, 3] for T in scene.obstacle_poses()]).reshape(-1, 3)
-            u, rec = ctl.step(q[idx], P, t, dt)
+            u, rec = ctl.step(plant_obj.q()[idx], centres[k], t, dt)
             recs.append(rec)
-            pts.append(P)
             if k % TRUTH_EVERY == 0 and len(obstacles):
                 d = scene.closest_distances()
-                rows = [i for i, ln in enumerate(d.links) if ln in chain_links]
+                if truth_rows is None:
+                    truth_rows = [i for i, ln in enumerate(d.links) if ln in chain_links]
                 truth_t.append(t)
-                truth_min.append(float(d.d[rows].min()) if rows else np.inf)
+                truth_min.append(float(d.d[truth_rows].min()) if truth_rows else np.inf)
             if ctl.stopped:
                 break
             info = scene.step((sc.chain, u))
-            plant_scaled += info.scale < 1.0
+            plant_scaled += info.scale < 1.0 - 1e-9  # not the last bit of a u at the limit
             if progress is not None and (k % 500 == 0 or k == steps - 1):
                 progress(k + 1, steps)
         if progress is not None:
@@ -149,11 +202,11 @@ def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
         scene.close()
     ref = ctl.reference
     return SimulationRun(
-        scenario=sc.name, avoidance=avoidance, terms=terms, control=sc.task["control"],
-        task=dict(sc.task), dt=dt, records=stack(recs), obstacles=[o.name for o in obstacles],
-        obstacle_points=np.array(pts), truth_t=np.array(truth_t),
-        truth_min=np.array(truth_min), segment_names=ctl.links.names,
-        segment_radii=ctl.links.radii.copy(),
+        scenario=sc.name, avoidance=avoidance, terms=terms, plant=plant_name,
+        control=sc.task["control"], task=dict(sc.task), dt=dt, records=stack(recs),
+        obstacles=[o.name for o in obstacles], obstacle_points=centres[:len(recs)].copy(),
+        truth_t=np.array(truth_t), truth_min=np.array(truth_min),
+        segment_names=ctl.links.names, segment_radii=ctl.links.radii.copy(),
         switches=[{"t": s.t, "tau": s.tau, "regulating": s.regulating, "distance": s.distance}
                   for s in ctl.switches],
         waypoints=[{"index": e.index, "t": e.t, "error": e.error}

@@ -3,24 +3,38 @@
 Two modes:
 
 - ``"inner_loop"`` (default): the high-gain joint velocity loop of Fig. 3.1. Each
-  500 Hz cycle the loop asks for the joint acceleration ``K (u − θ̇)`` and the
-  driver produces it by inverse dynamics (gravity, Coriolis and inertia
-  included, ``calculateInverseDynamics``); pybullet's forward dynamics then
-  integrates the torques. With ``K·dt = α ≤ 1`` the joint velocity follows
-  ``θ̇_{k+1} = (1 − α) θ̇_k + α u_k``: it settles on ``u`` geometrically, without
-  overshoot, so that ``θ̇ ≈ u`` as (3.1) assumes.
+  500 Hz cycle the loop asks for the joint acceleration ``K (u − θ̇)``. With
+  ``K·dt = α ≤ 1`` the joint velocity follows ``θ̇_{k+1} = (1 − α) θ̇_k + α u_k``:
+  it settles on ``u`` geometrically, without overshoot, so that ``θ̇ ≈ u`` as
+  (3.1) assumes; the position follows ``θ_{k+1} = θ_k + θ̇_{k+1} dt``. Two
+  ``dynamics`` produce it:
+
+  - ``"pybullet"`` (default): the driver computes the torques by inverse
+    dynamics (gravity, Coriolis and inertia included,
+    ``calculateInverseDynamics``) and pybullet's forward dynamics integrates
+    them (semi-implicit Euler, one step per period);
+  - ``"analytic"``: the same recursion in closed form. Inverse then forward
+    dynamics of the same model cancel, so the two agree to rounding (tested
+    to 1e-9 rad, limits included); only the torques, never logged, are skipped.
+
 - ``"kinematic"``: the plant of (3.1) integrated exactly, ``θ_{k+1} = θ_k + u_k dt``.
 
 Limits are enforced as the robot controller would: a command over a velocity
 limit is scaled as a whole (its direction kept); a joint is never commanded past
 a position limit, and one that still reaches it is held there at zero velocity.
+
+The state lives in numpy arrays. Unless pybullet integrates it, pybullet's copy
+is written only when read (:meth:`Plant.closest_distances`, a render through
+``Scene.capture``, :meth:`Plant.sync`): a step costs a few microseconds.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.robot import URDF_PATH, RobotModel, load_robot
@@ -30,6 +44,7 @@ from hri_tools.sim.errors import CommandError, SimError
 Array = NDArray[np.float64]
 
 MODES = ("inner_loop", "kinematic")
+DYNAMICS = ("pybullet", "analytic")
 
 
 @dataclass(frozen=True)
@@ -62,6 +77,34 @@ class Distances:
         return self.d.min(axis=0)
 
 
+@njit(cache=True)
+def _limit(u: np.ndarray, q: np.ndarray, qdot: np.ndarray, lower: np.ndarray,
+           upper: np.ndarray, vmax: np.ndarray, dt: float, alpha: float, out: np.ndarray,
+           cut: np.ndarray) -> float:
+    """:func:`limit_command` into ``out`` (command) and ``cut`` (mask); returns s."""
+    n = u.shape[0]
+    scale = 1.0
+    for i in range(n):
+        mag = abs(u[i])
+        if mag > vmax[i]:
+            scale = min(scale, vmax[i] / mag)
+    for i in range(n):
+        v = u[i] * scale
+        hi = ((upper[i] - q[i]) / dt - (1.0 - alpha) * qdot[i]) / alpha
+        lo = ((lower[i] - q[i]) / dt - (1.0 - alpha) * qdot[i]) / alpha
+        if hi < -vmax[i]:
+            hi = -vmax[i]
+        if lo > vmax[i]:
+            lo = vmax[i]
+        cut[i] = v > hi or v < lo
+        if v < lo:
+            v = lo
+        if v > hi:
+            v = hi
+        out[i] = v
+    return scale
+
+
 def limit_command(u: Array, q: Array, qdot: Array, lower: Array, upper: Array,
                   vmax: Array, dt: float, alpha: float) -> tuple[Array, float, Array]:
     """Velocity and position limits on a joint velocity command.
@@ -71,23 +114,43 @@ def limit_command(u: Array, q: Array, qdot: Array, lower: Array, upper: Array,
     response ``θ̇' = (1 − α) θ̇ + α u``, stays inside ``[lower, upper]``. Returns
     the command, ``s`` and a mask of the joints whose command was cut.
     """
-    mag = np.abs(u)
-    over = mag > vmax
-    scale = float(np.min(vmax[over] / mag[over])) if np.any(over) else 1.0
-    u = u * scale
-    hi = ((upper - q) / dt - (1.0 - alpha) * qdot) / alpha
-    lo = ((lower - q) / dt - (1.0 - alpha) * qdot) / alpha
-    hi = np.maximum(hi, -vmax)
-    lo = np.minimum(lo, vmax)
-    cut = (u > hi) | (u < lo)
-    return np.clip(u, lo, hi), scale, cut
+    f = [np.ascontiguousarray(a, dtype=float) for a in (u, q, qdot, lower, upper, vmax)]
+    out = np.empty(f[0].shape[0])
+    cut = np.empty(f[0].shape[0], dtype=np.bool_)
+    scale = _limit(*f, float(dt), float(alpha), out, cut)
+    return out, scale, cut
+
+
+@njit(cache=True)
+def _advance(q: np.ndarray, qd: np.ndarray, u: np.ndarray, lower: np.ndarray,
+             upper: np.ndarray, vmax: np.ndarray, dt: float, alpha: float, kinematic: bool,
+             hit: np.ndarray) -> None:
+    """One period in place on (q, qd) for command ``u`` (already limited).
+
+    Kinematic: θ' = θ + u dt, θ̇' = u, eq. (3.1). Inner loop: θ̇' = (1 − α) θ̇ + α u,
+    θ' = θ + θ̇' dt. Then a joint past a limit is put on it with θ̇' = 0 (``hit``),
+    and (inner loop) a velocity over its limit is clipped to it.
+    """
+    for i in range(q.shape[0]):
+        v = u[i] if kinematic else (1.0 - alpha) * qd[i] + alpha * u[i]
+        x = q[i] + v * dt
+        h = x < lower[i] or x > upper[i]
+        if h:
+            v = 0.0
+        elif not kinematic:
+            v = min(max(v, -vmax[i]), vmax[i])
+        q[i] = min(max(x, lower[i]), upper[i])
+        qd[i] = v
+        hit[i] = h
 
 
 class Plant:
     """The stand-in robot in a pybullet DIRECT server (fixed base, gravity on).
 
     ``dt`` is the control period (default 1/500 s, the DIA10's inner loop rate);
-    ``gain`` the inner velocity loop's K (1/s, ``gain·dt ≤ 1``). ``seed`` and
+    ``gain`` the inner velocity loop's K (1/s, ``gain·dt ≤ 1``); ``dynamics``
+    how the inner loop is integrated (``"pybullet"`` or ``"analytic"``, see the
+    module docstring; ignored in kinematic mode). ``seed`` and
     ``encoder_noise`` (rad, standard deviation) make :meth:`measure` noisy; the
     true state is always :meth:`q` / :meth:`qdot`.
     """
@@ -95,15 +158,22 @@ class Plant:
     def __init__(self, mode: str = "inner_loop", dt: float = 1.0 / 500.0,
                  seed: int | None = None, *, model: RobotModel | None = None,
                  gain: float = 250.0, encoder_noise: float = 0.0,
-                 bullet: Bullet | None = None) -> None:
+                 bullet: Bullet | None = None, dynamics: str = "pybullet") -> None:
         if mode not in MODES:
             raise CommandError(f"plant mode {mode!r} is not one of {', '.join(MODES)}")
+        if dynamics not in DYNAMICS:
+            raise CommandError(f"plant dynamics {dynamics!r} is not one of "
+                               f"{', '.join(DYNAMICS)}")
         if not dt > 0:
             raise CommandError(f"plant dt must be positive, got {dt!r}")
         if mode == "inner_loop" and not 0 < gain * dt <= 1.0:
             raise CommandError(f"inner loop gain {gain} 1/s with dt {dt} s: gain·dt must be "
                                "in (0, 1]")
         self.mode = mode
+        self.dynamics = dynamics
+        # pybullet integrates the state only for the inner loop through its dynamics
+        self._lazy = mode == "kinematic" or dynamics == "analytic"
+        self._dirty = False
         self.dt = float(dt)
         self.dt_ns = round(dt * 1e9)
         self.gain = float(gain)
@@ -111,6 +181,10 @@ class Plant:
         self.encoder_noise = float(encoder_noise)
         self._rng = np.random.default_rng(seed)
         self.model = model if model is not None else load_robot()
+        m = self.model
+        self._lower, self._upper, self._vmax = (np.ascontiguousarray(a, dtype=float)
+                                                for a in (m.lower, m.upper, m.velocity))
+        self._chain_idx: dict[str, NDArray[np.int64]] = {}
         self.bullet = bullet if bullet is not None else Bullet()
         p, cid = self.bullet.p, self.bullet.cid
         self._p, self._cid = p, cid
@@ -212,11 +286,23 @@ class Plant:
         self.steps = round(t / self.dt)
 
     def _write_state(self, q: Array, qd: Array) -> None:
-        p, cid = self._p, self._cid
-        for k, j in enumerate(self._idx):
-            p.resetJointState(self.body, j, float(q[k]), float(qd[k]), physicsClientId=cid)
         self._q = q.astype(float).copy()
         self._qdot = qd.astype(float).copy()
+        self._dirty = True
+        if not self._lazy:
+            self.sync()
+
+    def sync(self) -> None:
+        """Bring pybullet's copy of the joint state up to date (a no-op when it is).
+
+        Needed only by code that reads pybullet directly (renders, distance
+        queries); :meth:`closest_distances` and ``Scene.capture`` call it.
+        """
+        if self._dirty:
+            self._p.resetJointStatesMultiDof(
+                self.body, self._idx, [[float(v)] for v in self._q],
+                [[float(v)] for v in self._qdot], physicsClientId=self._cid)
+            self._dirty = False
 
     def _read_state(self) -> None:
         states = self._p.getJointStates(self.body, self._idx, physicsClientId=self._cid)
@@ -228,7 +314,9 @@ class Plant:
         """A 15-vector from ``u`` (15) or ``(chain, u_chain)`` (other joints get 0)."""
         if isinstance(u, tuple):
             chain, uc = u
-            idx = self.model.chain_indices(chain)
+            idx = self._chain_idx.get(chain)
+            if idx is None:
+                idx = self._chain_idx[chain] = self.model.chain_indices(chain)
             uc = np.asarray(uc, dtype=float).reshape(-1)
             if uc.shape[0] != idx.shape[0]:
                 raise CommandError(f"command for chain {chain}: expected {idx.shape[0]} values, "
@@ -240,22 +328,25 @@ class Plant:
             if full.shape[0] != self.model.n:
                 raise CommandError(f"command: expected {self.model.n} joint velocities, got "
                                    f"{full.shape[0]}")
-        if not np.all(np.isfinite(full)):
+        if not math.isfinite(float(full.sum())) and not np.all(np.isfinite(full)):
             raise CommandError("command: joint velocities must be finite")
-        return full
+        return np.ascontiguousarray(full)
 
     def step(self, u: ArrayLike | tuple[str, ArrayLike]) -> StepInfo:
         """Apply joint velocity command ``u`` for one period ``dt``, eq. (3.1)."""
         m = self.model
-        u_cmd, scale, cut = limit_command(self.full_command(u), self._q, self._qdot, m.lower,
-                                          m.upper, m.velocity, self.dt, self.alpha)
-        if self.mode == "kinematic":
-            q = self._q + u_cmd * self.dt
-            qd = u_cmd.copy()
-            q_clamped = np.clip(q, m.lower, m.upper)
-            hit = q_clamped != q
-            qd[hit] = 0.0
-            self._write_state(q_clamped, qd)
+        n = m.n
+        u_cmd = np.empty(n)
+        cut = np.empty(n, dtype=np.bool_)
+        scale = _limit(self.full_command(u), self._q, self._qdot, self._lower, self._upper,
+                       self._vmax, self.dt, self.alpha, u_cmd, cut)
+        if self._lazy:
+            q, qd = self._q.copy(), self._qdot.copy()
+            hit = np.empty(n, dtype=np.bool_)
+            _advance(q, qd, u_cmd, self._lower, self._upper, self._vmax, self.dt, self.alpha,
+                     self.mode == "kinematic", hit)
+            self._q, self._qdot = q, qd
+            self._dirty = True
         else:
             p, cid = self._p, self._cid
             acc = self.gain * (u_cmd - self._qdot)
@@ -273,13 +364,16 @@ class Plant:
                 qd[hit] = 0.0
                 self._write_state(q_clamped, qd)
         self.steps += 1
-        stopped = tuple(n for n, c, h in zip(m.joint_names, cut, hit, strict=True) if c or h)
+        either = cut | hit
+        stopped = (tuple(m.joint_names[i] for i in np.flatnonzero(either)) if either.any()
+                   else ())
         return StepInfo(u_cmd, scale, stopped)
 
     # ------------------------------------------------------------------ distances
     def closest_distances(self, max_distance: float = 5.0) -> Distances:
         """Distance from every colliding robot link to every registered obstacle
         (pybullet ``getClosestPoints`` on the collision geometry)."""
+        self.sync()
         p, cid = self._p, self._cid
         links = self.collision_links
         row = {self.link_index[n]: i for i, n in enumerate(links)}
@@ -288,13 +382,17 @@ class Plant:
         pa = np.full((len(links), K, 3), np.nan)
         pb = np.full((len(links), K, 3), np.nan)
         for k, (_, bodies) in enumerate(self._obstacles):
+            best: dict[int, tuple] = {}
             for body in bodies:
                 for c in p.getClosestPoints(self.body, body, max_distance, physicsClientId=cid):
                     i = row.get(c[3])
-                    if i is not None and c[8] < d[i, k]:
-                        d[i, k] = c[8]
-                        pa[i, k] = c[5]
-                        pb[i, k] = c[6]
+                    if i is not None and (i not in best or c[8] < best[i][8]):
+                        best[i] = c
+            if best:
+                rows = list(best)
+                d[rows, k] = [best[i][8] for i in rows]
+                pa[rows, k] = [best[i][5] for i in rows]
+                pb[rows, k] = [best[i][6] for i in rows]
         return Distances(links, self.obstacle_names, d, pa, pb)
 
     def close(self) -> None:

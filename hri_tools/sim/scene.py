@@ -25,17 +25,23 @@ class Scene:
     """Robot, background, obstacles (label 1000 + k, in list order) and a Kinect.
 
     ``seed`` feeds independent streams to the Kinect noise and the encoder
-    noise, so the same seed gives the same images and joint states.
+    noise, so the same seed gives the same images and joint states. ``mode``
+    and ``dynamics`` choose the plant (:class:`~hri_tools.sim.plant.Plant`).
+
+    Obstacles and pybullet's copy of the robot state are moved lazily: only
+    before a render (:meth:`capture`) or a distance query
+    (:meth:`closest_distances`), not every :meth:`step`.
     """
 
     def __init__(self, obstacles: Sequence[Obstacle] = (), *, world: WorldSpec | None = None,
                  sensor: SensorConfig | None = None, resolution: tuple[int, int] = (320, 240),
                  mode: str = "inner_loop", dt: float = 1.0 / 500.0, seed: int = 0,
                  noise: bool = True, rgb: bool = True, model: RobotModel | None = None,
-                 T_bd: ArrayLike | None = None, encoder_noise: float = 0.0) -> None:
+                 T_bd: ArrayLike | None = None, encoder_noise: float = 0.0,
+                 dynamics: str = "pybullet") -> None:
         s_kinect, s_plant = np.random.SeedSequence(seed).spawn(2)
         self.plant = Plant(mode, dt, int(s_plant.generate_state(1)[0]), model=model,
-                           encoder_noise=encoder_noise)
+                           encoder_noise=encoder_noise, dynamics=dynamics)
         self.bullet = self.plant.bullet
         self.world = world if world is not None else WorldSpec()
         self.background = self.world.build(self.bullet)
@@ -110,6 +116,7 @@ class Scene:
     def capture(self) -> KinectFrame:
         """A Kinect frame of the scene as it is now."""
         self._update_obstacles()
+        self.plant.sync()
         return self.kinect.capture()
 
     def closest_distances(self, max_distance: float = 5.0) -> Distances:

@@ -20,7 +20,21 @@ def test_simulate_json(tmp_path):
     assert r.exit_code == 0, r.output
     data = json.loads(r.output)
     assert data["scenario"] == "sim1" and set(data["runs"]) == {"avoidance"}
+    assert data["plant"] == "inner_loop"  # the default: the inner loop in closed form
     assert (tmp_path / "o" / "metrics.json").exists()
+
+
+def test_simulate_plant_option_and_no_avoidance_keeps_the_task_switch(tmp_path):
+    r = CliRunner().invoke(hri, ["simulate", "--scenario", "sim3", "--duration", "0.2",
+                                 "--no-avoidance", "--plant", "pybullet", "--no-figures",
+                                 "-o", str(tmp_path / "p"), "--json"])
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.output)
+    run = data["runs"]["no_avoidance"]
+    assert data["plant"] == run["plant"] == "pybullet"
+    terms = run["terms"]
+    assert not (terms["link_repulsion"] or terms["ee_repulsion"] or terms["direction_change"])
+    assert terms["task_switch"]
 
 
 def _hri(*args: str) -> subprocess.CompletedProcess:
@@ -30,7 +44,8 @@ def _hri(*args: str) -> subprocess.CompletedProcess:
 
 def test_simulate_bad_input_is_one_line_exit_2(tmp_path):
     for args in (["--scenario", "nope"], ["--scenario", "sim1", "--compare", "--no-avoidance"],
-                 ["--scenario", "exp1", "--duration", "0.1"]):
+                 ["--scenario", "exp1", "--duration", "0.1"],
+                 ["--scenario", "sim1", "--plant", "ode"]):
         r = _hri("simulate", *args, "-o", str(tmp_path))
         assert r.returncode == 2, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr

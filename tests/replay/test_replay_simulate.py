@@ -1,4 +1,5 @@
-"""Table 3.1 simulations on the pybullet plant (short runs): the loop, metrics, figures."""
+"""Table 3.1 simulations on the simulated plant (short runs): the loop, the plants,
+metrics, figures."""
 
 from __future__ import annotations
 
@@ -10,8 +11,16 @@ import pytest
 from hri_tools.control import Circle, Waypoints
 from hri_tools.replay.sim_metrics import compare, run_metrics
 from hri_tools.replay.sim_report import simulate, summary
-from hri_tools.replay.simulate import reference_for, run_scenario, terms_for
+from hri_tools.replay.simulate import (
+    SimulateError,
+    obstacle_centres,
+    plant_for,
+    reference_for,
+    run_scenario,
+    terms_for,
+)
 from hri_tools.sim.scenarios import load_scenario
+from hri_tools.sim.scene import Scene
 
 
 def test_references_and_terms_follow_table_3_1():
@@ -87,3 +96,36 @@ def test_simulate_writes_metrics_and_figures(tmp_path):
     first.pop("figures")
     again.pop("figures")
     assert first == again
+
+
+def test_obstacle_centres_are_the_scene_poses():
+    for name in ("sim1", "sim3"):  # oscillating and keyframe paths, static spheres
+        sc = load_scenario(name)
+        scene = Scene(sc.build_obstacles(), world=sc.world, mode="kinematic", noise=False,
+                      rgb=False)
+        C = obstacle_centres(scene.obstacles, 6000, scene.plant.dt)
+        for k in range(0, 6000, 37):
+            scene.plant.steps = k  # the scene's clock at t = k dt
+            want = np.array([T[:3, 3] for T in scene.obstacle_poses()])
+            np.testing.assert_array_equal(C[k], want)
+        scene.close()
+
+
+def test_default_plant_is_the_closed_form_inner_loop_and_equals_pybullet():
+    sc = load_scenario("sim5")
+    assert plant_for(sc, None) == "inner_loop"
+    with pytest.raises(SimulateError, match="plant 'ode' is not one of"):
+        plant_for(sc, "ode")
+    a = run_scenario(sc, duration=1.0)
+    b = run_scenario(sc, duration=1.0, plant="pybullet")
+    assert (a.plant, b.plant) == ("inner_loop", "pybullet")
+    for name in ("theta", "u", "e_p", "eta"):
+        np.testing.assert_allclose(a.records[name], b.records[name], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(a.records["status"], b.records["status"])
+    np.testing.assert_allclose(a.truth_min, b.truth_min, atol=1e-9)
+    assert run_metrics(a)["plant"] == "inner_loop"
+    k = run_scenario(sc, duration=0.2, plant="kinematic")
+    R = k.records
+    # the kinematic plant integrates (3.1): the next θ is θ + u dt exactly
+    np.testing.assert_allclose(R["theta"][1:], R["theta"][:-1] + R["u"][:-1] * k.dt,
+                               rtol=0, atol=1e-12)

@@ -58,9 +58,66 @@ def test_velocity_scaling_keeps_the_direction():
     assert not cut.any()
 
 
-@pytest.mark.parametrize("mode", ["inner_loop", "kinematic"])
-def test_limits_are_never_exceeded(robot, mode, rng):
-    plant = Plant(mode)
+def test_analytic_inner_loop_equals_pybullet_dynamics(robot, rng):
+    """Inverse dynamics then pybullet's forward dynamics give θ̈ = K (u − θ̇): the
+    closed form θ̇' = (1 − α) θ̇ + α u, θ' = θ + θ̇' dt is the same plant, limits and
+    stops included."""
+    a, b = Plant("inner_loop"), Plant("inner_loop", dynamics="analytic")
+    stops = 0
+    for _ in range(6):
+        q = rng.uniform(0.9 * robot.lower, 0.9 * robot.upper)
+        a.reset(q)
+        b.reset(q)
+        for k in range(400):
+            if k % 100 == 0:  # up to 3× the velocity limits: scaling and position stops
+                u = rng.uniform(-3, 3, 15) * robot.velocity
+            ia, ib = a.step(u), b.step(u)
+            assert ia.stopped == ib.stopped and ia.scale == ib.scale
+            np.testing.assert_allclose(b.q(), a.q(), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(b.qdot(), a.qdot(), rtol=0, atol=1e-9)
+            stops += len(ia.stopped)
+    assert stops > 100
+    a.close()
+    b.close()
+
+
+@pytest.mark.parametrize(("mode", "dynamics"), [("kinematic", "pybullet"),
+                                                ("inner_loop", "analytic")])
+def test_pybullet_state_is_written_when_read(robot, q0, mode, dynamics):
+    """Without pybullet dynamics the state reaches pybullet only when a query needs it."""
+    plant = Plant(mode, dynamics=dynamics)
+    plant.reset(q0)
+    body = make_body(plant.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
+                     np.array([0.9, 0.75, 1.3]))
+    plant.add_obstacle("ball", [body])
+    u = np.zeros(15)
+    u[:8] = [0.2, -0.3, 0.25, 0.3, -0.4, 0.3, 0.5, 0.6]
+    for _ in range(100):
+        plant.step(u)
+    p, cid = plant.bullet.p, plant.bullet.cid
+
+    def in_pybullet():
+        return np.array([s[0] for s in p.getJointStates(plant.body, plant._idx,
+                                                        physicsClientId=cid)])
+
+    assert np.abs(in_pybullet() - plant.q()).max() > 0.01  # not written yet
+    d = plant.closest_distances()
+    np.testing.assert_array_equal(in_pybullet(), plant.q())
+    fresh = Plant("inner_loop")
+    fresh.reset(plant.q())
+    other = make_body(fresh.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
+                      np.array([0.9, 0.75, 1.3]))
+    fresh.add_obstacle("ball", [other])
+    np.testing.assert_allclose(d.d, fresh.closest_distances().d, atol=1e-9)
+    plant.close()
+    fresh.close()
+
+
+@pytest.mark.parametrize(("mode", "dynamics"), [("inner_loop", "pybullet"),
+                                                ("inner_loop", "analytic"),
+                                                ("kinematic", "pybullet")])
+def test_limits_are_never_exceeded(robot, mode, dynamics, rng):
+    plant = Plant(mode, dynamics=dynamics)
     closest = np.inf
     for trial in range(8):
         q = rng.uniform(0.9 * robot.lower, 0.9 * robot.upper)
@@ -109,6 +166,8 @@ def test_bad_commands_are_one_line_errors(q0):
         plant.reset(np.r_[4.0, np.zeros(14)])
     with pytest.raises(CommandError, match="not one of"):
         Plant("dynamic")
+    with pytest.raises(CommandError, match="dynamics 'bullet' is not one of"):
+        Plant("inner_loop", dynamics="bullet")
     with pytest.raises(CommandError, match="gain"):
         Plant("inner_loop", dt=0.01, gain=250.0)
     plant.close()

@@ -53,6 +53,9 @@ class Circle(Reference):
         self.laps = None if laps is None else float(laps)
         self.q_d = _quat(q_d, "circle q_d")
         self._tau = 0.0
+        # centre and plane axes as floats: point() runs every cycle
+        self._vectors = (tuple(self.center.tolist()), tuple(self.e1.tolist()),
+                         tuple(self.e2.tolist()))
 
     def point(self, tau: float) -> tuple[Array, Array]:
         """p_d(τ) and ṗ_d(τ) (ṗ_d = 0 after the last lap)."""
@@ -62,9 +65,15 @@ class Circle(Reference):
         w = 2.0 * math.pi / self.period
         phi = self.phase + w * tt
         c, s = math.cos(phi), math.sin(phi)
-        p = self.center + self.radius * (c * self.e1 + s * self.e2)
-        v = self.radius * w * (-s * self.e1 + c * self.e2) if moving else np.zeros(3)
-        return p, v
+        r = self.radius
+        (cx, cy, cz), (ax, ay, az), (bx, by, bz) = self._vectors
+        p = np.array([cx + r * (c * ax + s * bx), cy + r * (c * ay + s * by),
+                      cz + r * (c * az + s * bz)])
+        if not moving:
+            return p, np.zeros(3)
+        rw = r * w
+        return p, np.array([rw * (-s * ax + c * bx), rw * (-s * ay + c * by),
+                            rw * (-s * az + c * bz)])
 
     @property
     def done(self) -> bool:

@@ -62,13 +62,20 @@ obstacles:
     kind: sphere
     radius: 0.04
     path: {type: static, position: [0.20, 0.15, 1.52]}   # 0.27 m above the shoulder (link_2_l)
-  # Dynamic obstacle: one pass parallel to the task plane, 0.18 m in front of it
-  # (x = 1.0 m), at the circle's height, from y = 1.8 m to y = −0.9 m at 0.15 m/s;
-  # within ρ = 0.6 m of the end effector for about 7 s of the pass.
+  # Dynamic obstacle (the same in III-VI): one pass parallel to the task plane,
+  # 0.314 m in front of it (x = 1.13 m), at the circle's height, from y = 1.8 m
+  # to y = −0.9 m at 0.15 m/s; within ρ = 0.6 m of the end effector for about
+  # 7 s of the pass, nearest 0.31 m from it. It clears the tip of the tool
+  # (which points forward, to x = 0.936 m) by 0.19 m, about as close as the
+  # static obstacles come to the upper arm on the circle: during the pass the EE
+  # is regulated (§3.4) and, with the orientation held too (IV, VI), the tool
+  # segment cannot move at all, so a nearer pass would make the parked tool the
+  # closest link at the same distance with and without avoidance (x = 1.0 m
+  # did: 0.065 m in both runs of IV, the sphere 15 mm into the tool).
   - name: moving
     kind: sphere
     radius: 0.04
     path:
       type: keyframes
       times: [0.0, 18.0]
-      points: [[1.0, 1.8, 1.337], [1.0, -0.9, 1.337]]
+      points: [[1.13, 1.8, 1.337], [1.13, -0.9, 1.337]]
