@@ -66,7 +66,8 @@ def record_closed_loop(scenario: Scenario | str, out: str | Path, *,
                        remove_at: str = "both", avoidance: bool = True,
                        **kwargs: object) -> tuple[RecordResult, ClosedLoop]:
     """Record ``scenario`` with the controller in the loop; keyword arguments go to
-    :func:`hri_tools.sim.record.record` (duration, resolution, seed, rgb, progress)."""
+    :func:`hri_tools.sim.record.record` (duration, resolution, seed, rgb, progress,
+    labels, noise, dynamics: the closed-form inner loop by default)."""
     cfg = config if config is not None else Config()
     holder: dict[str, ClosedLoop] = {}
 
@@ -89,6 +90,7 @@ def record_closed_loop(scenario: Scenario | str, out: str | Path, *,
              "controller_config": json.dumps(dataclasses.asdict(cfg.controller),
                                              sort_keys=True)}
     load_robot(cfg.robot)  # fail early on a bad robot section
+    kwargs.setdefault("dynamics", "analytic")
     result = record(scenario, out, config=cfg, commander=build,
                     joint_rate_hz=cfg.controller.rate_hz, extra_metadata=extra,
                     **kwargs)  # type: ignore[arg-type]

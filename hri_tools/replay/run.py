@@ -55,7 +55,7 @@ class ReplayOptions:
     end: float | None = None
     remove_at: str = "both"
     extrinsics: str | None = None  # a file from `hri calibrate`
-    plant_mode: str | None = None  # default: the log's, else inner_loop
+    plant_mode: str | None = None  # default: the log's, else inner_loop (closed form)
     tolerance_ms: float = DEFAULT_TOLERANCE_NS / 1e6
     ground_truth: bool = True
 
@@ -120,7 +120,7 @@ def _extrinsics(reader: LogReader, options: ReplayOptions, tol_ns: int) -> Extri
     return log_extrinsics(reader, tolerance_ns=tol_ns)
 
 
-def _plant(reader: LogReader, model: RobotModel, mode: str, with_truth: bool):
+def _plant(reader: LogReader, model: RobotModel, mode: str, dynamics: str, with_truth: bool):
     """A Scene rebuilt from the log's scenario (for ground-truth distances), else a plant."""
     from hri_tools.sim.plant import Plant
     from hri_tools.sim.scene import Scene
@@ -137,9 +137,9 @@ def _plant(reader: LogReader, model: RobotModel, mode: str, with_truth: bool):
         if sc is not None and [o.name for o in sc.build_obstacles()] == \
                 _json_list(meta.get("obstacles", "[]")):
             scene = Scene(sc.build_obstacles(), world=sc.world, mode=mode, model=model,
-                          noise=False, rgb=False)
+                          noise=False, rgb=False, dynamics=dynamics)
             return scene, scene.plant
-    plant = Plant(mode, model=model)
+    plant = Plant(mode, model=model, dynamics=dynamics)
     return None, plant
 
 
@@ -207,7 +207,8 @@ def replay_log(path: str | Path, config: Config | None = None,
         ctl = Controller(chain, cfg.robot.segments, tasks.reference(task, p0), cc, terms)
         perception = Perception(model, cfg, opt.method, opt.remove_at)
         mode = opt.plant_mode or meta.get("plant_mode") or "inner_loop"
-        scene, plant = _plant(reader, model, mode, opt.ground_truth)
+        dynamics = meta.get("plant_dynamics", "analytic")
+        scene, plant = _plant(reader, model, mode, dynamics, opt.ground_truth)
         es.callback(plant.close)
         plant.reset(q0, qd0, start_ns / 1e9)
         loop = ClosedLoop(ctl, perception, idx, plant.dt)

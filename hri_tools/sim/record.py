@@ -116,7 +116,8 @@ def record(scenario: Scenario | str, out: str | Path, *, duration: float | None 
            commander: Callable[[Scenario, Scene, Config], Commander] | None = None,
            joint_rate_hz: float = JOINT_RATE_HZ,
            extra_metadata: dict[str, str] | None = None,
-           labels: bool = True, noise: bool = True) -> RecordResult:
+           labels: bool = True, noise: bool = True,
+           dynamics: str = "pybullet") -> RecordResult:
     """Run ``scenario`` with its scripted motion and write the log ``out``.
 
     ``duration`` defaults to the scenario's; ``config`` supplies the robot model
@@ -136,7 +137,8 @@ def record(scenario: Scenario | str, out: str | Path, *, duration: float | None 
         raise ScenarioError(f"duration must be positive, got {T}")
     model = load_robot(cfg.robot)
     scene = Scene(sc.build_obstacles(), world=sc.world, sensor=sensor, resolution=resolution,
-                  mode=sc.plant_mode, seed=seed, rgb=rgb, model=model, noise=noise)
+                  mode=sc.plant_mode, seed=seed, rgb=rgb, model=model, noise=noise,
+                  dynamics=dynamics)
     try:
         driver = (commander(sc, scene, cfg) if commander is not None
                   else _Scripted(sc.build_motion(model)))
@@ -167,6 +169,8 @@ def _run(sc: Scenario, scene: Scene, cfg: Config, out: Path, T: float,
     frames = joint_states = 0
     next_frame = 0
     meta = {**metadata(sc, scene, cfg, seed, T, resolution, rgb), **extra}
+    if scene.plant.dynamics != "pybullet":
+        meta["plant_dynamics"] = scene.plant.dynamics
     if joint_rate_hz != JOINT_RATE_HZ:
         meta["joint_rate_hz"] = repr(float(joint_rate_hz))
     with LogWriter(out, meta,
