@@ -18,7 +18,10 @@ from hri_tools.logs import LogReader, schemas
 from hri_tools.sensing import depth_to_cloud
 
 ROOT = Path(__file__).resolve().parents[2]
-FIXTURES = sorted((ROOT / "fixtures").glob("*.mcap"))
+# the scripted recordings, which carry ground-truth labels (the closed-loop
+# fixtures exp*_closed_loop.mcap do not, to stay small)
+FIXTURES = sorted(p for p in (ROOT / "fixtures").glob("*.mcap")
+                  if not p.stem.endswith("_closed_loop"))
 needs_fixtures = pytest.mark.skipif(not FIXTURES, reason="no fixture logs")
 
 

@@ -1,0 +1,73 @@
+"""Reproduce docs/experiments.md: Experiments 1-3 replayed with and without avoidance.
+
+    .venv/bin/python scripts/make_experiments.py             # the closed-loop fixtures
+    .venv/bin/python scripts/make_experiments.py --noise     # also record them with noise
+
+Writes docs/img/experiments/<exp>_{distances,errors,ee_position}.png and prints the
+markdown table of docs/experiments.md. ``--noise`` first records exp1-exp3 in closed
+loop with the Kinect's noise model (as ``hri record --scenario expN --controller``
+does) into a temporary folder, and prints their table too.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from hri_tools.config import Config  # noqa: E402
+from hri_tools.replay.report import ReplayJob, run_job  # noqa: E402
+from hri_tools.replay.run import ReplayOptions  # noqa: E402
+
+
+def _mm(v: float | None) -> str:
+    return "-" if v is None else f"{v * 1e3:.1f}"
+
+
+def table(logs: dict[str, Path], img: Path | None) -> str:
+    rows = ["| experiment | run | true min distance (mm) | min EE-obstacle, cloud (mm) | "
+            "final error (mm) | regulating (s) | switches | local minima | task done |",
+            "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+    for name, log in logs.items():
+        with tempfile.TemporaryDirectory() as tmp:
+            s = run_job(ReplayJob(str(log), tmp, Config(), ReplayOptions(), "avoidance",
+                                  figures=img is not None, mcap=False))
+            if img is not None:
+                img.mkdir(parents=True, exist_ok=True)
+                for fig in ("distances", "errors", "ee_position"):
+                    shutil.copy(Path(tmp) / f"{fig}.png", img / f"{name}_{fig}.png")
+        for run, h in s["runs"].items():
+            rows.append(f"| {name} | {run.replace('_', ' ')} | "
+                        f"{_mm(h['truth_min_robot_obstacle'])} | "
+                        f"{_mm(h['min_ee_obstacle_distance'])} | "
+                        f"{_mm(h['final_position_error'])} | {h['regulating_s']:.1f} | "
+                        f"{h['switches']} | {h['local_minima']} | "
+                        f"{'yes' if h['task_completed'] else 'no'} |")
+    return "\n".join(rows)
+
+
+def main() -> int:
+    logs = {f"exp{k}": ROOT / "fixtures" / f"exp{k}_closed_loop.mcap" for k in (1, 2, 3)}
+    print("Closed-loop fixtures (exact depth):\n")
+    print(table(logs, ROOT / "docs" / "img" / "experiments"))
+    if "--noise" in sys.argv:
+        from hri_tools.replay.closed_loop import record_closed_loop
+
+        with tempfile.TemporaryDirectory() as tmp:
+            noisy = {}
+            for name in logs:
+                out = Path(tmp) / f"{name}.mcap"
+                record_closed_loop(name, out, rgb=False)
+                noisy[name] = out
+            print("\nRecorded with the Kinect noise model (seed 0):\n")
+            print(table(noisy, None))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
