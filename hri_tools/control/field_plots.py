@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from hri_tools.atomic import atomic_path
 from hri_tools.control.direction_change import turn_angle
 from hri_tools.control.ee_repulsion import repulsion_magnitude
 from hri_tools.control.joint_limit_weight import limit_gradient
 from hri_tools.control.link_repulsion import repulsion_gain
+from hri_tools.plotting import save_png
 
 # Figs. 3.3, 3.4 and 3.6 use these (not §3.5's) values.
 K_LO_FIG, ETA_LIM_FIG, V_MAX_FIG, B_FIG = 0.001, 0.3, 2.0, 9.0
@@ -99,10 +99,5 @@ def plot_fields(out_dir: str | Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
         draw(ax)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = out / f"{name}.png"
-        with atomic_path(path, suffix=".png") as tmp:
-            fig.savefig(tmp, dpi=100, format="png", metadata={"Software": None})
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_png(fig, out / f"{name}.png"))
     return paths

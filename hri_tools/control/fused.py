@@ -71,7 +71,7 @@ from hri_tools.control.record import (
 from hri_tools.control.safety import manipulability, position_scale, velocity_scale
 from hri_tools.control.status import Status
 from hri_tools.control.tasks.position import task_velocity
-from hri_tools.robot.kernels import chain_frames, point_jacobian
+from hri_tools.robot.kernels import chain_frames, mul_rigid, point_jacobian
 
 # bits of the ``terms`` mask (Terms, plus the link mode)
 T_JOINT_LIMITS = 1
@@ -107,20 +107,6 @@ _VELOCITY_SCALED = int(Status.VELOCITY_SCALED)
 
 
 @njit(cache=True)
-def _pose_times(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
-    """out = A B for rigid 4×4 transforms: the tip pose T_anchor · offset (2.9)."""
-    for r in range(3):
-        a0, a1, a2 = A[r, 0], A[r, 1], A[r, 2]
-        for c in range(4):
-            out[r, c] = a0 * B[0, c] + a1 * B[1, c] + a2 * B[2, c]
-        out[r, 3] += A[r, 3]
-    out[3, 0] = 0.0
-    out[3, 1] = 0.0
-    out[3, 2] = 0.0
-    out[3, 3] = 1.0
-
-
-@njit(cache=True)
 def sense(th: np.ndarray, P: np.ndarray, row: np.ndarray, off: np.ndarray, J6: np.ndarray,
           f_r_raw: np.ndarray, fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
           tip_anchor: int, tip_offset: np.ndarray, seg_anchors: np.ndarray,
@@ -139,7 +125,7 @@ def sense(th: np.ndarray, P: np.ndarray, row: np.ndarray, off: np.ndarray, J6: n
             return SENSE_BAD_THETA, 0, 0
     frames = chain_frames(fixed, axes, prismatic, th)
     T = np.empty((4, 4))
-    _pose_times(frames[tip_anchor], tip_offset, T)
+    mul_rigid(frames[tip_anchor], tip_offset, T)
     p = row[off[F_P]:off[F_P] + 3]
     p[0] = T[0, 3]
     p[1] = T[1, 3]

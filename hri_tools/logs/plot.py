@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hri_tools.atomic import atomic_path
 from hri_tools.logs import mcap_read as mr
 from hri_tools.logs.reader import LogReader
+from hri_tools.plotting import save_png
 
 
 def plot_timeline(log: str | Path, png: str | Path) -> Path:
@@ -29,8 +29,4 @@ def plot_timeline(log: str | Path, png: str | Path) -> Path:
     ax.set_xlabel("log time since first message (s)")
     ax.set_title(title)
     ax.grid(axis="x", alpha=0.3)
-    fig.tight_layout()
-    with atomic_path(png, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
-    return Path(png)
+    return save_png(fig, png)

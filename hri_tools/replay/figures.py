@@ -9,18 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hri_tools.atomic import atomic_path
+from hri_tools.plotting import save_png
 from hri_tools.replay.run import ReplayRun
-
-
-def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=100, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return path
 
 
 def _switch_marks(ax, run: ReplayRun) -> None:
@@ -49,7 +39,7 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     axes[0].legend(fontsize=7, ncol=2)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("End-effector position and reference")
-    paths.append(_save(fig, out / "ee_position.png"))
+    paths.append(save_png(fig, out / "ee_position.png"))
     # 2. errors
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for r, ls in zip(runs, styles, strict=False):
@@ -62,7 +52,7 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     axes[1].set_xlabel("t (s)")
     axes[0].legend(fontsize=8)
     fig.suptitle("Position and orientation errors (dashed: switch to regulation)")
-    paths.append(_save(fig, out / "errors.png"))
+    paths.append(save_png(fig, out / "errors.png"))
     # 3. distances
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for r, ls in zip(runs, styles, strict=False):
@@ -83,7 +73,7 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     ax.set_ylabel("distance (m)")
     ax.legend(fontsize=7)
     ax.set_title("Minimum distance robot-obstacle")
-    paths.append(_save(fig, out / "distances.png"))
+    paths.append(save_png(fig, out / "distances.png"))
     # 4. control signals
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for r, ls in zip(runs, styles, strict=False):
@@ -100,5 +90,5 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     axes[0].legend(fontsize=7, ncol=2)
     axes[1].legend(fontsize=6, ncol=8)
     fig.suptitle("Cartesian control (3.51) and joint control (3.28)")
-    paths.append(_save(fig, out / "control.png"))
+    paths.append(save_png(fig, out / "control.png"))
     return paths

@@ -10,22 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hri_tools.atomic import atomic_path
+from hri_tools.plotting import save_png
 from hri_tools.replay.simulate import SimulationRun
 
 
 def _label(run: SimulationRun) -> str:
     return "with avoidance" if run.avoidance else "without avoidance"
-
-
-def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=100, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return path
 
 
 def _columns(runs: Sequence[SimulationRun], rows: int = 1):
@@ -60,7 +50,7 @@ def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path) -> list
         ax.set_xlabel("t (s)")
         ax.set_ylabel("m")
         ax.legend(fontsize=8)
-    paths.append(_save(fig, out / "ee_position.png"))
+    paths.append(save_png(fig, out / "ee_position.png"))
 
     fig, axes, order = _columns(runs, 2 if pose else 1)
     for c, r in enumerate(order):
@@ -76,7 +66,7 @@ def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path) -> list
             axes[1][c].set_ylabel("‖e_o‖")
             axes[1][c].set_title("orientation-error norm")
         axes[-1][c].set_xlabel("t (s)")
-    paths.append(_save(fig, out / "errors.png"))
+    paths.append(save_png(fig, out / "errors.png"))
 
     fig, axes, order = _columns(runs, 2 if pose else 1)
     for c, r in enumerate(order):
@@ -93,7 +83,7 @@ def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path) -> list
             axes[1][c].set_ylabel("rad/s")
             axes[1][c].legend(fontsize=8)
         axes[-1][c].set_xlabel("t (s)")
-    paths.append(_save(fig, out / "cartesian_control.png"))
+    paths.append(save_png(fig, out / "cartesian_control.png"))
 
     fig, axes, order = _columns(runs)
     for ax, r in zip(axes[0], order, strict=True):
@@ -104,7 +94,7 @@ def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path) -> list
         ax.set_xlabel("t (s)")
         ax.set_ylabel("rad/s")
         ax.legend(fontsize=7, ncol=4)
-    paths.append(_save(fig, out / "joint_control.png"))
+    paths.append(save_png(fig, out / "joint_control.png"))
 
     import matplotlib.pyplot as plt
 
@@ -119,7 +109,7 @@ def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path) -> list
     ax.set_ylabel("m")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(_save(fig, out / "min_distance.png"))
+    paths.append(save_png(fig, out / "min_distance.png"))
 
     if runs[0].task["type"] == "circle":
         c = runs[0].task["circle"]
@@ -144,5 +134,5 @@ def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path) -> list
             ax.set_xlabel("e₁ (m)")
             ax.set_ylabel("e₂ (m)")
             ax.legend(fontsize=8)
-        paths.append(_save(fig, out / "trajectory.png"))
+        paths.append(save_png(fig, out / "trajectory.png"))
     return paths

@@ -24,9 +24,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hri_tools.config import Config
-from hri_tools.control import Circle, Controller, Reference, Regulation, Terms, Waypoints
+from hri_tools.control import Controller, Reference, Terms
 from hri_tools.control.record import stack
 from hri_tools.errors import InputError
+from hri_tools.replay import tasks
 from hri_tools.robot import RobotModel, load_robot
 from hri_tools.sim.obstacles import PointObstacle
 from hri_tools.sim.paths import KeyframePath, StaticPath
@@ -82,19 +83,10 @@ class SimulationRun:
 
 def reference_for(scenario: Scenario) -> Reference:
     """The controller's task reference from the scenario's ``task`` (§4 of the spec)."""
-    t = scenario.task
-    p0 = scenario.p0
-    if t["type"] == "waypoints":
-        return Waypoints(np.array(t["waypoints"], dtype=float), t.get("tolerance", 0.005))
-    if t["type"] == "circle":
-        if p0 is None:
-            raise SimulateError(f"{scenario.name}: a circle task needs p0 (its start point)")
-        c = t["circle"]
-        center = np.array(c["center"], dtype=float)
-        return Circle(center, c["radius"], c["normal"], c["period"], axis=p0 - center)
-    if p0 is None:
-        raise SimulateError(f"{scenario.name}: a regulation task needs p0")
-    return Regulation(p0)
+    if scenario.task["type"] != "waypoints" and scenario.p0 is None:
+        raise SimulateError(f"{scenario.name}: a {scenario.task['type']} task needs p0")
+    p0 = scenario.p0 if scenario.p0 is not None else np.zeros(3)
+    return tasks.reference(scenario.task, np.asarray(p0, dtype=float))
 
 
 def terms_for(scenario: Scenario, avoidance: bool) -> Terms:
@@ -102,12 +94,8 @@ def terms_for(scenario: Scenario, avoidance: bool) -> Terms:
     avoidance list, EE repulsion and Algorithm I if ``ee`` is; with ``avoidance``
     False neither field. The §3.4 switch is part of the task (the scenario's
     ``switch_on_obstacle``), the same in both runs, so that a comparison isolates
-    the repulsive fields: without avoidance the tracking still pauses while an
-    obstacle is within ρ of the EE."""
-    av = scenario.task.get("avoidance", ["links", "ee"]) if avoidance else []
-    return Terms(link_repulsion="links" in av, ee_repulsion="ee" in av,
-                 direction_change="ee" in av,
-                 task_switch=bool(scenario.task.get("switch_on_obstacle", False)))
+    the repulsive fields."""
+    return tasks.terms(scenario.task, avoidance)
 
 
 def obstacle_centres(obstacles: list[PointObstacle], steps: int, dt: float) -> Array:

@@ -11,7 +11,7 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def _mul_rigid(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+def mul_rigid(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
     """out = A B for rigid 4×4 transforms (last row 0 0 0 1), without BLAS."""
     for r in range(3):
         a0, a1, a2 = A[r, 0], A[r, 1], A[r, 2]
@@ -22,6 +22,33 @@ def _mul_rigid(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
     out[3, 1] = 0.0
     out[3, 2] = 0.0
     out[3, 3] = 1.0
+
+
+@njit(cache=True, inline="always")
+def joint_motion(x: float, y: float, z: float, prismatic: bool, v: float,
+                 M: np.ndarray) -> None:
+    """M = the motion of a joint about (revolute, Rodrigues) or along (prismatic)
+    the unit axis (x, y, z) by ``v``."""
+    for r in range(4):
+        for c in range(4):
+            M[r, c] = 1.0 if r == c else 0.0
+    if prismatic:
+        M[0, 3] = x * v
+        M[1, 3] = y * v
+        M[2, 3] = z * v
+        return
+    c = np.cos(v)
+    s = np.sin(v)
+    w = 1.0 - c
+    M[0, 0] = c + x * x * w
+    M[0, 1] = x * y * w - z * s
+    M[0, 2] = x * z * w + y * s
+    M[1, 0] = y * x * w + z * s
+    M[1, 1] = c + y * y * w
+    M[1, 2] = y * z * w - x * s
+    M[2, 0] = z * x * w - y * s
+    M[2, 1] = z * y * w + x * s
+    M[2, 2] = c + z * z * w
 
 
 @njit(cache=True)
@@ -43,29 +70,9 @@ def chain_frames(fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
     for i in range(n):
         if not np.isfinite(q[i]):
             raise ValueError("joint values must be finite")
-        _mul_rigid(T, fixed[i], A)
-        x, y, z = axes[i, 0], axes[i, 1], axes[i, 2]
-        for r in range(4):
-            for c in range(4):
-                M[r, c] = 1.0 if r == c else 0.0
-        if prismatic[i]:
-            M[0, 3] = x * q[i]
-            M[1, 3] = y * q[i]
-            M[2, 3] = z * q[i]
-        else:
-            c = np.cos(q[i])
-            s = np.sin(q[i])
-            v = 1.0 - c
-            M[0, 0] = c + x * x * v
-            M[0, 1] = x * y * v - z * s
-            M[0, 2] = x * z * v + y * s
-            M[1, 0] = y * x * v + z * s
-            M[1, 1] = c + y * y * v
-            M[1, 2] = y * z * v - x * s
-            M[2, 0] = z * x * v - y * s
-            M[2, 1] = z * y * v + x * s
-            M[2, 2] = c + z * z * v
-        _mul_rigid(A, M, out[i])
+        mul_rigid(T, fixed[i], A)
+        joint_motion(axes[i, 0], axes[i, 1], axes[i, 2], prismatic[i], q[i], M)
+        mul_rigid(A, M, out[i])
         T = out[i]
     return out
 
@@ -109,7 +116,7 @@ def tip_pose_jacobian(fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray
     """Tip pose T = T_n · offset (2.9) and its Jacobian (2.27) in one pass."""
     frames = chain_frames(fixed, axes, prismatic, q)
     T = np.empty((4, 4))
-    _mul_rigid(frames[frames.shape[0] - 1], offset, T)
+    mul_rigid(frames[frames.shape[0] - 1], offset, T)
     p = np.empty(3)
     p[0] = T[0, 3]
     p[1] = T[1, 3]
@@ -130,33 +137,13 @@ def tree_poses(parent: np.ndarray, child: np.ndarray, origin: np.ndarray, axes: 
     A = np.empty((4, 4))
     M = np.empty((4, 4))
     for j in range(parent.shape[0]):
-        _mul_rigid(out[parent[j]], origin[j], A)
+        mul_rigid(out[parent[j]], origin[j], A)
         if kind[j] == 0:
             out[child[j]] = A
             continue
         v = q[qi[j]]
         if not np.isfinite(v):
             raise ValueError("joint values must be finite")
-        x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
-        for r in range(4):
-            for c in range(4):
-                M[r, c] = 1.0 if r == c else 0.0
-        if kind[j] == 2:
-            M[0, 3] = x * v
-            M[1, 3] = y * v
-            M[2, 3] = z * v
-        else:
-            c_ = np.cos(v)
-            s = np.sin(v)
-            w = 1.0 - c_
-            M[0, 0] = c_ + x * x * w
-            M[0, 1] = x * y * w - z * s
-            M[0, 2] = x * z * w + y * s
-            M[1, 0] = y * x * w + z * s
-            M[1, 1] = c_ + y * y * w
-            M[1, 2] = y * z * w - x * s
-            M[2, 0] = z * x * w - y * s
-            M[2, 1] = z * y * w + x * s
-            M[2, 2] = c_ + z * z * w
-        _mul_rigid(A, M, out[child[j]])
+        joint_motion(axes[j, 0], axes[j, 1], axes[j, 2], kind[j] == 2, v, M)
+        mul_rigid(A, M, out[child[j]])
     return out

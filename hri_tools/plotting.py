@@ -1,0 +1,20 @@
+"""Saving matplotlib figures: PNG, atomically, with no timestamp or software tag in
+the file, so the same figure gives the same bytes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from hri_tools.atomic import atomic_path
+
+
+def save_png(fig: Any, path: str | Path, dpi: int = 100) -> Path:
+    """Lay out ``fig``, write it to ``path`` (PNG, atomic) and close it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return Path(path)
