@@ -20,6 +20,7 @@ import numpy as np
 from hri_tools import __version__
 from hri_tools.geometry import quaternion
 from hri_tools.logs import LogWriter, partial_path, schemas
+from hri_tools.replay.provenance import versions
 from hri_tools.replay.run import ReplayRun
 from hri_tools.robot import load_robot
 
@@ -36,7 +37,8 @@ def write_replay_log(run: ReplayRun, path: str | Path, config_digest: str) -> Pa
             "hri_version": __version__, "task": json.dumps(run.task, sort_keys=True),
             "avoidance": "true" if run.options.avoidance else "false",
             "method": run.options.method or "", "remove_at": run.options.remove_at,
-            "chain": run.chain}
+            "chain": run.chain,
+            "versions": json.dumps(versions(), sort_keys=True)}
     frame_t = np.array(run.frames.t)
     partial = partial_path(path)
     partial.unlink(missing_ok=True)  # a derived output, not a recording worth recovering

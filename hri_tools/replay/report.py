@@ -5,14 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hri_tools import __version__
 from hri_tools.atomic import write_text
 from hri_tools.config import Config
 from hri_tools.filtering.shapes import METHODS
@@ -20,18 +18,10 @@ from hri_tools.replay.batch import run_batch
 from hri_tools.replay.figures import plot_replay
 from hri_tools.replay.metrics import comparison, replay_metrics
 from hri_tools.replay.output import write_replay_log
+from hri_tools.replay.provenance import versions
 from hri_tools.replay.run import ReplayError, ReplayOptions, ReplayRun, replay_log
 
 COMPARE = ("avoidance", "methods")
-
-
-def versions() -> dict[str, str]:
-    """Versions that can change a replay's numbers (recorded in every output)."""
-    import numpy
-    import pybullet
-
-    return {"hri": __version__, "python": platform.python_version(),
-            "numpy": numpy.__version__, "pybullet": str(pybullet.getAPIVersion())}
 
 
 def _dumps(data: Any) -> str:

@@ -56,6 +56,7 @@ def test_outputs_are_byte_identical(closed_loop_log, tmp_path):
     assert m["versions"]["hri"]
     meta = LogReader(outs[0] / "replay.mcap").hri_metadata
     assert meta["config_digest"] == Config().digest()
+    assert json.loads(meta["versions"]) == m["versions"]
 
 
 def test_replay_mcap_has_the_replayed_robot_and_clouds(closed_loop_log, tmp_path):
