@@ -44,6 +44,7 @@ from hri_tools.filtering.urdf_geometry import collision_geometry
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.robot import URDF_PATH, RobotModel, load_robot
 from hri_tools.sensing import apply_noise, depth_to_cloud, depth_to_cloud_reference, to_millimetres
+from hri_tools.sim.kinect import buffer_to_depth, projection_matrix, view_matrix
 
 KINECT = PinholeCamera(640, 480, 575.8, 575.8, 314.5, 235.5)
 PEER_DISTANCE = 0.02  # m from the collision surface removed by the open3d peer
@@ -102,18 +103,13 @@ class Scene:
         for i, name in enumerate(self.model.joint_names):
             pb.resetJointState(self.body, self.joint[name], float(q[i]), physicsClientId=self.cid)
         W, H = cam.width, cam.height
-        P = np.zeros((4, 4))
-        P[0, 0], P[0, 2] = 2 * cam.fx / W, 1 - (2 * cam.cx + 1) / W
-        P[1, 1], P[1, 2] = 2 * cam.fy / H, (2 * cam.cy + 1) / H - 1
-        P[2, 2], P[2, 3], P[3, 2] = -(far + near) / (far - near), -2 * far * near / (far - near), -1
-        V = np.diag([1.0, -1.0, -1.0, 1.0]) @ np.linalg.inv(T_bd)
-        img = pb.getCameraImage(W, H, V.T.flatten().tolist(), P.T.flatten().tolist(),
+        img = pb.getCameraImage(W, H, view_matrix(T_bd), projection_matrix(cam, near, far),
                                 renderer=pb.ER_TINY_RENDERER,
                                 flags=pb.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
                                 physicsClientId=self.cid)
         buf = np.reshape(np.asarray(img[3], dtype=float), (H, W))
         seg = np.reshape(np.asarray(img[4], dtype=np.int64), (H, W))
-        z = np.where(buf < 1.0, far * near / (far - (far - near) * buf), 0.0)
+        z = np.where(seg >= 0, buffer_to_depth(buf, near, far), 0.0)  # the sim's conversion
         gt = np.zeros((H, W), np.uint16)
         hit = seg >= 0
         obj = np.where(hit, seg & ((1 << 24) - 1), -1)

@@ -13,7 +13,8 @@ code                       meaning
                            as the ground-truth ``/ground_truth/labels`` image
 ``2000`` (``KEPT``)        kept: an obstacle point near the robot
 ``2001`` (``OUT_OF_REACH``) valid, not robot, but outside the workspace or
-                           outside the enlarged shapes (§4.3.3)
+                           outside the enlarged shapes (§4.3.3), or below
+                           the floor height ``filter.min_height``
 ``2002`` (``OUT_OF_RANGE``) a reading outside the working range 0.4-4.0 m
 =========================  =================================================
 

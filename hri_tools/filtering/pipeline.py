@@ -69,7 +69,8 @@ class RobotFilter:
                  reach_margin: float | None = 0.6, workspace: bool = True,
                  min_range: float = MIN_RANGE, max_range: float = MAX_RANGE,
                  table: Mapping[str, Segment] | None = None,
-                 cylinder_caps: bool = False, threads: int | None = None) -> None:
+                 cylinder_caps: bool = False, threads: int | None = None,
+                 min_height: float = 0.0) -> None:
         self.model = model
         self.cylinder_caps = bool(cylinder_caps)
         self.threads = resolve_threads(threads)
@@ -86,6 +87,7 @@ class RobotFilter:
         if not 0.0 < min_range < max_range:
             raise FilterError(f"range gate [{min_range}, {max_range}] m is not valid")
         self.reach_margin = reach_margin
+        self.min_height = float(min_height)
         self.min_range = float(min_range)
         self.max_range = float(max_range)
         rest = self.shapes(np.zeros(model.n))
@@ -98,7 +100,7 @@ class RobotFilter:
         """A filter with the ``filter`` and ``sensor`` sections of a configuration."""
         f = config.filter
         kwargs = {"cylinder_caps": f.cylinder_caps, "workspace": f.workspace,
-                  "threads": f.threads, **kwargs}
+                  "threads": f.threads, "min_height": f.min_height, **kwargs}
         return cls(model, method or f.method, f.lam, f.padding, f.padding_per_link,
                    f.reach_margin, min_range=config.sensor.min_range,
                    max_range=config.sensor.max_range, table=config.robot.segments,
@@ -121,13 +123,18 @@ class RobotFilter:
         shapes = self.shapes(q)
         enlarged = shapes.enlarged(self.reach_margin) if self.reach_margin is not None else None
         if reference:
-            return label_reference(cloud, shapes, enlarged, self.workspace), shapes
-        n = self.threads
-        labels = fast.initial_labels(cloud, out, n)
-        fast.remove_robot(cloud, labels, shapes, camera, T, self.min_range, self.max_range, n)
-        if enlarged is not None:
-            fast.crop(cloud, labels, enlarged, self.workspace, camera, T, self.min_range,
-                      self.max_range, n)
+            labels = label_reference(cloud, shapes, enlarged, self.workspace)
+        else:
+            n = self.threads
+            labels = fast.initial_labels(cloud, out, n)
+            fast.remove_robot(cloud, labels, shapes, camera, T, self.min_range,
+                              self.max_range, n)
+            if enlarged is not None:
+                fast.crop(cloud, labels, enlarged, self.workspace, camera, T, self.min_range,
+                          self.max_range, n)
+        if self.min_height > 0.0:  # the floor is static background, not an obstacle
+            labels[(labels == lab.KEPT) & (cloud.points[..., 2] < self.min_height)] = \
+                lab.OUT_OF_REACH
         return labels, shapes
 
     def __call__(self, depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike, q: ArrayLike,

@@ -1,7 +1,7 @@
 """What the controller sees of a depth frame: the obstacle cloud in the base frame.
 
 Depth → cloud (4.12) → robot removal (§4.3, the chosen method) → out-of-reach
-crop (§4.3.3) → floor removal (points below ``filter.min_height``) → voxel
+crop (§4.3.3, the floor below ``filter.min_height`` included) → voxel
 downsampling (open3d). The same function serves the
 offline replay and the closed-loop recording, so that a replay of a closed-loop
 log with the same configuration sees exactly the same points.
@@ -63,13 +63,11 @@ def voxel_downsample(points: Array, voxel: float) -> Array:
 
 
 @njit(cache=True)
-def _select(labels: np.ndarray, points: np.ndarray, also_robot: np.ndarray,
-            use_also: bool, min_height: float, kept_code: int, robot_lo: int,
-            robot_hi: int) -> tuple[np.ndarray, np.ndarray]:
+def _select(labels: np.ndarray, also_robot: np.ndarray, use_also: bool, kept_code: int,
+            robot_lo: int, robot_hi: int) -> tuple[np.ndarray, np.ndarray]:
     """Flat indices of kept obstacle points (label ``kept`` and not removed by the
-    other robot, at or above ``min_height``) and of robot points, in pixel order."""
+    other robot) and of robot points, in pixel order."""
     flat = labels.ravel()
-    pz = points.reshape(-1, 3)[:, 2]
     n = flat.shape[0]
     keep = np.empty(n, np.int64)
     robot = np.empty(n, np.int64)
@@ -84,7 +82,7 @@ def _select(labels: np.ndarray, points: np.ndarray, also_robot: np.ndarray,
         if is_robot:
             robot[nr] = i
             nr += 1
-        elif c == kept_code and pz[i] >= min_height:
+        elif c == kept_code:
             keep[nk] = i
             nk += 1
     return keep[:nk], robot[:nr]
@@ -102,7 +100,6 @@ class Perception:
         self.method = self.filter.method
         self.remove_at = remove_at
         self.voxel = config.filter.voxel if voxel is None else float(voxel)
-        self.min_height = config.filter.min_height
         self._empty = np.zeros((1, 1), np.uint16)
 
     def __call__(self, depth_mm: NDArray[np.uint16], camera: PinholeCamera, T_bd: Array,
@@ -121,8 +118,8 @@ class Perception:
             if self.remove_at == "both" and q_logged is not None and not same:
                 also, _ = self.filter.label_cloud(res.cloud, camera, T_bd, q_logged)
         points = res.cloud.points
-        keep, robot = _select(res.labels, points, also.ravel(), also is not self._empty,
-                              self.min_height, lab.KEPT, lab.ROBOT_MIN, lab.ROBOT_MAX)
+        keep, robot = _select(res.labels, also.ravel(), also is not self._empty, lab.KEPT,
+                              lab.ROBOT_MIN, lab.ROBOT_MAX)
         flat = points.reshape(-1, 3)
         gone = voxel_downsample(flat[robot], self.voxel) if with_removed else None
         return FrameCloud(voxel_downsample(flat[keep], self.voxel), len(keep), len(robot),

@@ -13,6 +13,7 @@ import pytest
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.logs import LogReader, LogWriter, schemas
 from hri_tools.robot import URDF_PATH, RobotModel, load_robot
+from hri_tools.sim.kinect import buffer_to_depth, projection_matrix, view_matrix
 
 KINECT = PinholeCamera(640, 480, 575.8, 575.8, 314.5, 235.5)
 
@@ -75,23 +76,14 @@ class Scene:
     def render(self, camera: PinholeCamera, T_bd, q) -> tuple[np.ndarray, np.ndarray]:
         self.set_q(q)
         W, H, n, f = camera.width, camera.height, self.near, self.far
-        P = np.zeros((4, 4))
-        P[0, 0] = 2 * camera.fx / W
-        P[0, 2] = 1 - (2 * camera.cx + 1) / W
-        P[1, 1] = 2 * camera.fy / H
-        P[1, 2] = (2 * camera.cy + 1) / H - 1
-        P[2, 2] = -(f + n) / (f - n)
-        P[2, 3] = -2 * f * n / (f - n)
-        P[3, 2] = -1
-        V = np.diag([1.0, -1.0, -1.0, 1.0]) @ np.linalg.inv(T_bd)
-        img = pb.getCameraImage(W, H, V.T.flatten().tolist(), P.T.flatten().tolist(),
+        img = pb.getCameraImage(W, H, view_matrix(T_bd), projection_matrix(camera, n, f),
                                 renderer=pb.ER_TINY_RENDERER,
                                 flags=pb.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
                                 physicsClientId=self.cid)
         buf = np.reshape(np.asarray(img[3], dtype=float), (H, W))
         seg = np.reshape(np.asarray(img[4], dtype=np.int64), (H, W))
-        z = f * n / (f - (f - n) * buf)
-        z[buf >= 1.0] = 0.0
+        z = buffer_to_depth(buf, n, f)  # the simulator's Kinect conversion
+        z[seg < 0] = 0.0
         labels = np.zeros((H, W), np.uint16)
         hit = seg >= 0
         obj = np.where(hit, seg & ((1 << 24) - 1), -1)

@@ -105,3 +105,21 @@ def test_from_config_and_buffer_reuse(robot, frames) -> None:
     again = f(depth, cam, T, q, out=other)
     assert again.labels is other.labels
     np.testing.assert_array_equal(again.labels, expected)
+
+
+def test_floor_below_min_height_is_out_of_reach(robot, frames) -> None:
+    """With ``min_height`` the kept points below it become out of reach, on the fast
+    path and the brute-force reference alike; nothing else changes."""
+    from hri_tools.filtering import labels as lab
+
+    cam, T, q, depth, _ = frames[0]
+    plain = RobotFilter(robot, "spheres")
+    floor = RobotFilter(robot, "spheres", min_height=1.0)  # high, so it bites
+    a = plain(depth, cam, T, q).labels
+    res = floor(depth, cam, T, q)
+    low = res.cloud.points[..., 2] < 1.0
+    moved = (a == lab.KEPT) & low
+    assert moved.any()
+    assert np.all(res.labels[moved] == lab.OUT_OF_REACH)
+    assert np.array_equal(res.labels[~moved], a[~moved])
+    assert np.array_equal(floor(depth, cam, T, q, reference=True).labels, res.labels)
