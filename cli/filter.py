@@ -62,7 +62,7 @@ def _filters(model: Any, c: cfg.Config, methods: tuple[str, ...], opts: dict[str
                            c.sensor.min_range, c.sensor.max_range, c.robot.segments,
                            cylinder_caps=(f.cylinder_caps if opts["cylinder_caps"] is None
                                           else opts["cylinder_caps"]),
-                           threads=opts["threads"] or f.threads)
+                           threads=opts["threads"] or f.threads, min_height=f.min_height)
             for m in methods}
 
 
