@@ -23,6 +23,7 @@ from hri_tools.filtering import fast
 from hri_tools.filtering.accuracy import NEAR_DISTANCE, Accuracy, near_robot, score
 from hri_tools.filtering.logrun import LogFrame
 from hri_tools.filtering.pipeline import RobotFilter
+from hri_tools.filtering.reach import crop_floor
 from hri_tools.filtering.reference import label_reference, robot_codes
 from hri_tools.filtering.segments import padded_segments
 from hri_tools.geometry.camera import PinholeCamera
@@ -125,6 +126,7 @@ def compare(frames: Iterable[LogFrame], filters: dict[str, RobotFilter], camera:
                                                  f.max_range)
                 ref = label_reference(cloud, shapes, shapes.enlarged(f.reach_margin)
                                       if f.reach_margin is not None else None, f.workspace)
+                crop_floor(ref, cloud.points, f.min_height)
                 run.brute_s.append(time.perf_counter() - t0)
                 run.identical &= bool(np.array_equal(ref, res.labels))
             if fr.gt is not None:

@@ -17,7 +17,7 @@ from hri_tools.config import Config, Segment
 from hri_tools.filtering import fast
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.errors import FilterError
-from hri_tools.filtering.reach import Workspace, workspace_ball
+from hri_tools.filtering.reach import Workspace, crop_floor, workspace_ball
 from hri_tools.filtering.reference import label_reference
 from hri_tools.filtering.segments import LinkSegments, padded_segments, resolve_padding
 from hri_tools.filtering.shapes import ShapeSet, build_shapes, check_method
@@ -132,9 +132,7 @@ class RobotFilter:
             if enlarged is not None:
                 fast.crop(cloud, labels, enlarged, self.workspace, camera, T, self.min_range,
                           self.max_range, n)
-        if self.min_height > 0.0:  # the floor is static background, not an obstacle
-            labels[(labels == lab.KEPT) & (cloud.points[..., 2] < self.min_height)] = \
-                lab.OUT_OF_REACH
+        crop_floor(labels, cloud.points, self.min_height)
         return labels, shapes
 
     def __call__(self, depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike, q: ArrayLike,

@@ -93,3 +93,12 @@ def workspace_ball(model: RobotModel, table: Mapping[str, Segment], extent: Arra
     r = max(max(b[s.link], b[s.end]) + float(e)
             for s, e in zip(table.values(), extent, strict=True))
     return Workspace(c, float(r))
+
+
+def crop_floor(labels: NDArray[np.uint16], points: Array, min_height: float) -> None:
+    """Kept points lower than ``min_height`` (the floor, static background) become
+    out of reach, in place; ``min_height`` ≤ 0 changes nothing."""
+    if min_height > 0.0:
+        from hri_tools.filtering import labels as lab
+
+        labels[(labels == lab.KEPT) & (points[..., 2] < min_height)] = lab.OUT_OF_REACH

@@ -12,6 +12,7 @@ from cli.common import run as run_cli
 from cli.main import hri
 from hri_tools.calibration import Extrinsics as CalExtrinsics
 from hri_tools.calibration import save_extrinsics, t_cd_from_offset
+from hri_tools.config import Config
 from hri_tools.filtering import RobotFilter
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.export import LABELS_TOPIC, OBSTACLES_TOPIC, ROBOT_TOPIC
@@ -70,7 +71,7 @@ def test_filter_writes_an_mcap_with_clouds_and_labels(_run, log: Path, tmp_path:
         robot_clouds = list(r.pointclouds(ROBOT_TOPIC))
     with LogReader(log) as r:
         cam = r.image_camera().camera
-        f = RobotFilter(robot)
+        f = RobotFilter.from_config(robot, Config())  # what the CLI runs by default
         for k, fr in enumerate(log_frames(r, robot, log_extrinsics(r))):
             expected = f(fr.depth_mm, cam, fr.T_bd, fr.q).labels
             np.testing.assert_array_equal(labels[k], expected)
