@@ -1,23 +1,27 @@
 """The fast path: robot removal and reach crop on an organised cloud, testing only
-the pixels in each shape's image window (compiled kernels in :mod:`kernels`).
+the pixels and segments that can matter (compiled kernel :func:`kernels.classify`).
 
-Gives exactly the label image of :func:`reference.label_reference` (the windows are
-conservative and the inside tests are the same arithmetic).
+Gives exactly the label image of :func:`reference.label_reference` followed by
+:func:`reach.crop_floor` (the windows, boxes and capsules are conservative and the
+inside tests are the same arithmetic).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hri_tools.filtering import kernels as kern
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.cylinders import Cylinders
 from hri_tools.filtering.ellipsoids import Ellipsoids
-from hri_tools.filtering.reach import Workspace
+from hri_tools.filtering.reach import Workspace, crop_floor
 from hri_tools.filtering.shapes import ShapeSet
 from hri_tools.filtering.spheres import Spheres
-from hri_tools.filtering.windows import EPS, pixel_windows, segment_windows
+from hri_tools.filtering.windows import EPS, pixel_windows, window
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
 from hri_tools.sensing.cloud import Cloud
@@ -25,6 +29,21 @@ from hri_tools.sensing.noise import MAX_RANGE, MIN_RANGE
 from hri_tools.sensing.parallel import kernel_threads
 
 Array = NDArray[np.float64]
+TILE = 16  # px, side of the square tiles of the kernel
+#: the workspace test goes first when the robot's shapes stay this far (m) inside the
+#: ball: then no point outside it can be inside a shape, whatever the rounding
+BALL_SLACK = 1e-9
+# placeholders for the kernel inputs and outputs a call does not use
+_NO_DEPTH = np.zeros((0, 0), dtype=np.uint16)
+_NO_F64 = np.zeros(0)
+_NO_3 = np.zeros(3)
+_EYE3 = np.eye(3)
+_NO_PTS = np.zeros((0, 3))
+_NO_IDX = np.zeros(0, dtype=np.int64)
+_NO_COUNTS = np.zeros((0, 2), dtype=np.int64)
+_NO_LABELS = np.zeros((0, 0), dtype=np.uint16)
+_NO_STATUS = np.zeros((0, 0), dtype=np.uint8)
+_NO_CLOUD = np.zeros((0, 0, 3))
 
 
 def shape_windows(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array,
@@ -44,63 +63,143 @@ def initial_labels(cloud: Cloud, out: lab.Labels | None = None,
     return out
 
 
+@dataclass(frozen=True)
+class Packed:
+    """A shape set as the kernel takes it: one row per shape, the nearest-shape
+    indexing along a segment, and per segment its window, box and axis terms."""
+
+    method: int
+    scale: float
+    offset: float
+    per: int
+    rows: Array  # (S, P)
+    windows: NDArray[np.int64]  # (K, 4)
+    boxes: Array  # (K, 2, 3)
+    axis: Array  # (K, 10): p1, d = p2 − p1, e = d/‖d‖², capsule radius²
+    reach: float  # how far from the given centre any shape reaches
+
+
+def _rows(shapes: ShapeSet) -> tuple[int, float, float, int, Array]:
+    if isinstance(shapes, Spheres):
+        rows = np.column_stack((shapes.centres, shapes.r2))
+        return kern.SPHERES, float(shapes.lam), 0.0, shapes.lam + 1, rows
+    if isinstance(shapes, Cylinders):
+        rows = np.column_stack((shapes.p1, shapes.p2, shapes.dd, shapes.r2dd))
+        return kern.CYLINDERS, 1.0, 0.0, 1, rows
+    if isinstance(shapes, Ellipsoids):
+        rows = np.column_stack((shapes.centres, shapes.frames.reshape(-1, 9), shapes.ia2,
+                                shapes.ib2))
+        return kern.ELLIPSOIDS, float(shapes.lam), 0.5, shapes.lam, rows
+    raise TypeError(type(shapes).__name__)  # pragma: no cover - the three methods
+
+
+@njit(cache=True)
+def _bounds(ends, extent, T_db, fx, fy, cx, cy, width, height, zmin, zmax, eps, centre,
+            win, box, axis):
+    """Per segment, from the capsule (the segment's ends widened by its extent, which
+    holds all its shapes): base-frame box, image window (z-clipped, as
+    :func:`windows.pixel_windows`) and axis terms. Returns how far from ``centre``
+    any shape reaches (end distance + extent)."""
+    cam_lo = np.empty(3)
+    cam_hi = np.empty(3)
+    reach = 0.0
+    for k in range(ends.shape[0]):
+        for e in range(2):
+            dx = ends[k, e, 0] - centre[0]
+            dy = ends[k, e, 1] - centre[1]
+            dz = ends[k, e, 2] - centre[2]
+            reach = max(reach, np.sqrt(dx * dx + dy * dy + dz * dz) + extent[k])
+        r = extent[k] + eps
+        for i in range(3):
+            a = ends[k, 0, i]
+            b = ends[k, 1, i]
+            box[k, 0, i] = min(a, b) - r
+            box[k, 1, i] = max(a, b) + r
+            axis[k, i] = a
+            axis[k, 3 + i] = b - a
+        dd = axis[k, 3] * axis[k, 3] + axis[k, 4] * axis[k, 4] + axis[k, 5] * axis[k, 5]
+        for i in range(3):
+            axis[k, 6 + i] = axis[k, 3 + i] / dd if dd > 0.0 else 0.0
+        axis[k, 9] = r * r
+        for i in range(3):
+            cam_lo[i] = np.inf
+            cam_hi[i] = -np.inf
+        for e in range(2):
+            for i in range(3):
+                x = T_db[i, 3] + T_db[i, 0] * ends[k, e, 0] + T_db[i, 1] * ends[k, e, 1] \
+                    + T_db[i, 2] * ends[k, e, 2]
+                cam_lo[i] = min(cam_lo[i], x - r)
+                cam_hi[i] = max(cam_hi[i], x + r)
+        window(cam_lo, cam_hi, fx, fy, cx, cy, width, height, zmin, zmax, eps, win[k])
+    return reach
+
+
+def packed(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array, zmin: float = MIN_RANGE,
+           zmax: float = MAX_RANGE, centre: Array | None = None) -> Packed:
+    """``shapes`` packed for :func:`kernels.classify` as seen by ``camera`` at ``T_bd``;
+    a segment's window and box are those of its capsule (segment widened by the
+    shapes' extent, :meth:`ShapeSet.extent`), which holds all its shapes.
+    ``reach``: how far from ``centre`` (default the origin) the shapes reach."""
+    method, scale, offset, per, rows = _rows(shapes)
+    ends = np.ascontiguousarray(shapes.seg_ends, dtype=float)
+    k = ends.shape[0]
+    win = np.empty((k, 4), dtype=np.int64)
+    box = np.empty((k, 2, 3))
+    axis = np.empty((k, 10))
+    c = np.zeros(3) if centre is None else np.asarray(centre, dtype=float)
+    reach = _bounds(ends, np.ascontiguousarray(shapes.extent(), dtype=float), invert(T_bd),
+                    float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
+                    int(camera.width), int(camera.height), float(zmin), float(zmax), EPS, c,
+                    win, box, axis)
+    return Packed(method, scale, offset, per, np.ascontiguousarray(rows), win, box, axis,
+                  float(reach))
+
+
+def classify(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet | None,
+             enlarged: ShapeSet | None, workspace: Workspace | None, camera: PinholeCamera,
+             T_bd: Array, zmin: float = MIN_RANGE, zmax: float = MAX_RANGE,
+             min_height: float = 0.0, threads: int | None = None) -> None:
+    """In place, on the ``KEPT`` pixels: removal by ``shapes`` (None: none), then the
+    §4.3.3 crop by the workspace and ``enlarged`` (None: none), then the floor crop
+    below ``min_height`` (≤ 0: none)."""
+    ref = shapes if shapes is not None else enlarged
+    if ref is None and min_height <= 0.0:
+        return
+    if ref is None:  # the floor crop alone
+        crop_floor(labels, cloud.points, min_height)
+        return
+    if shapes is not None and enlarged is not None and type(shapes) is not type(enlarged):
+        raise TypeError("shapes and enlarged shapes must be of one method")
+    if workspace is None:
+        wc, wr2 = np.zeros(3), np.inf
+    else:
+        wc, wr2 = np.asarray(workspace.centre, dtype=float), workspace.radius * workspace.radius
+    r = packed(shapes, camera, T_bd, zmin, zmax, wc) if shapes is not None else None
+    c = packed(enlarged, camera, T_bd, zmin, zmax, wc) if enlarged is not None else None
+    some = r if r is not None else c
+    assert some is not None
+    r = r if r is not None else some
+    c = c if c is not None else some
+    use = cloud.roi is not None and workspace is not None and \
+        cloud.roi[1] == workspace.radius and np.array_equal(cloud.roi[0], wc)
+    floor = float(min_height) if min_height > 0.0 else -np.inf
+    ball_first = enlarged is not None and (shapes is None or
+                                           r.reach < np.sqrt(wr2) - BALL_SLACK)
+    codes = np.ascontiguousarray(ref.codes, dtype=np.uint16)
+    with kernel_threads(threads):
+        kern.tiles(False, _NO_DEPTH, 1.0, _NO_F64, 1.0, 0.0, _EYE3, _NO_3, 0.0, 0.0,
+                   cloud.points, labels, cloud.status, use, lab.KEPT, lab.OUT_OF_REACH, codes,
+                   some.method, some.scale, some.offset, some.per, shapes is not None,
+                   r.windows, r.boxes, r.axis, r.rows, enlarged is not None, c.windows,
+                   c.boxes, c.axis, c.rows, wc, wr2, ball_first, floor, TILE, False,
+                   _NO_PTS, _NO_IDX, _NO_PTS, _NO_IDX, _NO_COUNTS)
+
+
 def remove_robot(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet, camera: PinholeCamera,
                  T_bd: Array, zmin: float = MIN_RANGE, zmax: float = MAX_RANGE,
                  threads: int | None = None) -> None:
     """Relabel, in place, the ``KEPT`` pixels inside a shape with the segment's code."""
-    win = shape_windows(shapes, camera, T_bd, zmin, zmax)
-    codes = np.ascontiguousarray(shapes.codes[shapes.segment])
-    with kernel_threads(threads):
-        _remove(cloud.points, labels, shapes, win, codes)
-
-
-def _remove(P: Array, labels: lab.Labels, shapes: ShapeSet, win: NDArray[np.int64],
-            codes: NDArray[np.uint16]) -> None:
-    if isinstance(shapes, Spheres):
-        kern.remove_spheres(P, labels, win, shapes.centres, shapes.r2, codes, lab.KEPT)
-    elif isinstance(shapes, Cylinders):
-        kern.remove_cylinders(P, labels, win, shapes.p1, shapes.p2, shapes.dd, shapes.r2dd,
-                              codes, lab.KEPT)
-    elif isinstance(shapes, Ellipsoids):
-        kern.remove_ellipsoids(P, labels, win, shapes.centres, shapes.frames, shapes.ia2,
-                               shapes.ib2, codes, lab.KEPT)
-    else:  # pragma: no cover - the three methods are the only shape sets
-        raise TypeError(type(shapes).__name__)
-
-
-TILE = 16  # px, side of the square tiles of the reach crop
-
-
-def _axis_terms(shapes: ShapeSet, reach: Array) -> tuple[Array, Array, Array, Array]:
-    """p1, d = p2 − p1, e = d/‖d‖² per segment, and the squared radius of a capsule
-    around each segment that holds all its shapes (``reach`` = max distance of a
-    shape point from its centre), inflated so that the cull is conservative."""
-    p1 = np.ascontiguousarray(shapes.seg_ends[:, 0])
-    d = np.ascontiguousarray(shapes.seg_ends[:, 1] - shapes.seg_ends[:, 0])
-    dd = np.einsum("ij,ij->i", d, d)
-    e = np.divide(d, dd[:, None], out=np.zeros_like(d), where=dd[:, None] > 0)
-    r = np.zeros(len(p1))
-    starts = np.searchsorted(shapes.segment, np.arange(len(p1)))
-    has = np.bincount(shapes.segment, minlength=len(p1)) > 0
-    if has.any():
-        r[has] = np.maximum.reduceat(reach, starts[has])
-    cap2 = (r + EPS) ** 2
-    return p1, d, np.ascontiguousarray(e), cap2
-
-
-def segment_boxes(shapes: ShapeSet) -> Array:
-    """Per segment, the base-frame box (K, 2, 3) around all its shapes, padded by EPS."""
-    lo, hi = shapes.aabb(np.eye(4))
-    n_seg = shapes.seg_ends.shape[0]
-    box = np.empty((n_seg, 2, 3))
-    box[:, 0] = np.inf
-    box[:, 1] = -np.inf
-    starts = np.searchsorted(shapes.segment, np.arange(n_seg))
-    has = np.bincount(shapes.segment, minlength=n_seg) > 0
-    if has.any():
-        box[has, 0] = np.minimum.reduceat(lo, starts[has], axis=0) - EPS
-        box[has, 1] = np.maximum.reduceat(hi, starts[has], axis=0) + EPS
-    return box
+    classify(cloud, labels, shapes, None, None, camera, T_bd, zmin, zmax, 0.0, threads)
 
 
 def crop(cloud: Cloud, labels: lab.Labels, enlarged: ShapeSet, workspace: Workspace | None,
@@ -108,36 +207,15 @@ def crop(cloud: Cloud, labels: lab.Labels, enlarged: ShapeSet, workspace: Worksp
          zmax: float = MAX_RANGE, threads: int | None = None) -> None:
     """§4.3.3 in place: ``KEPT`` pixels outside the workspace or outside every enlarged
     shape become ``OUT_OF_REACH``."""
-    with kernel_threads(threads):
-        _crop(cloud, labels, enlarged, workspace, camera, T_bd, zmin, zmax)
+    classify(cloud, labels, None, enlarged, workspace, camera, T_bd, zmin, zmax, 0.0, threads)
 
 
-def _crop(cloud: Cloud, labels: lab.Labels, enlarged: ShapeSet, workspace: Workspace | None,
-          camera: PinholeCamera, T_bd: Array, zmin: float, zmax: float) -> None:
-    win = shape_windows(enlarged, camera, T_bd, zmin, zmax)
-    n_seg = enlarged.seg_ends.shape[0]
-    segwin = segment_windows(win, enlarged.segment, n_seg)
-    box = segment_boxes(enlarged)
-    if workspace is None:
-        wc, wr2 = np.zeros(3), np.inf
-    else:
-        wc, wr2 = np.asarray(workspace.centre, dtype=float), workspace.radius * workspace.radius
-    use = cloud.roi is not None and workspace is not None and \
-        cloud.roi[1] == workspace.radius and np.array_equal(cloud.roi[0], wc)
-    P, S = cloud.points, cloud.status
-    if isinstance(enlarged, Spheres):
-        p1, d, e, cap2 = _axis_terms(enlarged, enlarged.radii)
-        kern.crop_spheres(P, labels, S, use, segwin, box, wc, wr2, p1, d, e, cap2,
-                          enlarged.lam, enlarged.centres, enlarged.r2, lab.KEPT,
-                          lab.OUT_OF_REACH, TILE)
-    elif isinstance(enlarged, Ellipsoids):
-        p1, d, e, cap2 = _axis_terms(enlarged, np.maximum(enlarged.a, enlarged.b))
-        kern.crop_ellipsoids(P, labels, S, use, segwin, box, wc, wr2, p1, d, e, cap2,
-                             enlarged.lam, enlarged.centres, enlarged.frames, enlarged.ia2,
-                             enlarged.ib2, lab.KEPT, lab.OUT_OF_REACH, TILE)
-    elif isinstance(enlarged, Cylinders):
-        kern.crop_cylinders(P, labels, S, use, segwin, box, wc, wr2, enlarged.p1,
-                            enlarged.p2, enlarged.dd, enlarged.r2dd, lab.KEPT,
-                            lab.OUT_OF_REACH, TILE)
-    else:  # pragma: no cover
-        raise TypeError(type(enlarged).__name__)
+def robot_points(points: Array, shapes: ShapeSet, camera: PinholeCamera, T_bd: Array,
+                 zmin: float = MIN_RANGE, zmax: float = MAX_RANGE) -> NDArray[np.bool_]:
+    """Per point (N, 3, base frame), whether a shape contains it: the same inside tests
+    as the label image, for a list of points."""
+    p = packed(shapes, camera, T_bd, zmin, zmax)
+    pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+    out = np.empty(len(pts), dtype=np.bool_)
+    kern.robot_points(pts, p.method, p.scale, p.offset, p.per, p.boxes, p.axis, p.rows, out)
+    return out

@@ -1,21 +1,29 @@
-"""Compiled inner loops of the fast path (numba, ``cache=True``, parallel over rows).
+"""Compiled inner loop of the fast path (numba, ``cache=True``, parallel over bands of
+tile rows).
 
-Removal: for each image row, every shape whose window covers the row tests the
-row's pixels inside its window that are still candidates, shapes taken from the
-last to the first; the first that contains a point labels it (so the highest-index
-segment containing the point owns it, as in :func:`reference.owner_segment`). Reach crop, by
-tiles of the image: the tile's candidates outside the workspace ball are dropped;
-the segments whose enlarged window meets the tile and whose enlarged base-frame box
-meets the box of the tile's remaining points are listed; each point is then tested
-against the listed segments only (the one that held the previous point first), and
-within a segment (after a capsule cull) only
-against the enlarged shapes nearest its position along the segment (the nearest
-centre and its two neighbours: equal shapes spaced along one axis contain a point
-only if the nearest one does).
+One kernel, :func:`tiles`, does robot removal, the reach crop (§4.3.3) and the floor
+crop for every method, by square tiles of the image, on an organised cloud (the
+label image of ``hri filter``) or straight from a depth image (the obstacle points
+of the replay, :mod:`obstacles`). For each tile: the tile's candidate points and
+their box; the segments whose image window meets the tile and whose base-frame box
+meets that point box are listed, for the robot's shapes and for the enlarged ones.
+Each candidate is then
 
-The inside tests are written with the same operations in the same order as the
-numpy predicates of :mod:`spheres`, :mod:`cylinders` and :mod:`ellipsoids`, so the
-fast path reproduces the reference bit for bit.
+1. tested against the listed robot segments from the last to the first; the first
+   that contains it labels it with its code (so the highest-index segment
+   containing the point owns it, as in :func:`reference.owner_segment`);
+2. otherwise dropped (``outside``) when it is outside the workspace ball, outside
+   every listed enlarged segment, or lower than the floor height.
+
+Within a segment, after a capsule cull (every shape of the segment lies in the
+capsule), only the shapes nearest the point's position along the segment are tested
+(the nearest centre and its two neighbours: equal shapes spaced along one axis
+contain a point only if the nearest one does).
+
+Shapes come packed one row per shape (:func:`fast.packed`); the inside tests are
+written with the same operations in the same order as the numpy predicates of
+:mod:`spheres`, :mod:`cylinders` and :mod:`ellipsoids`, so the fast path reproduces
+the reference bit for bit.
 """
 
 from __future__ import annotations
@@ -23,27 +31,31 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-
-@njit(inline="always")
-def in_sphere(px, py, pz, c, r2):
-    """‖p − c‖² < r², Algorithm I."""
-    dx = px - c[0]
-    dy = py - c[1]
-    dz = pz - c[2]
-    return dx * dx + dy * dy + dz * dz < r2
+SPHERES, CYLINDERS, ELLIPSOIDS = 0, 1, 2
 
 
 @njit(inline="always")
-def in_cylinder(px, py, pz, p1, p2, dd, r2dd):
-    """0 < λ < 1 (4.16) and ‖(p − p1) × (p − p2)‖² < r² ‖p2 − p1‖² (4.18)."""
+def in_sphere(px, py, pz, P, i):
+    """‖p − c‖² < r², Algorithm I; row ``i`` of ``P`` = (c, r²)."""
+    dx = px - P[i, 0]
+    dy = py - P[i, 1]
+    dz = pz - P[i, 2]
+    return dx * dx + dy * dy + dz * dz < P[i, 3]
+
+
+@njit(inline="always")
+def in_cylinder(px, py, pz, P, i):
+    """0 < λ < 1 (4.16) and ‖(p − p1) × (p − p2)‖² < r² ‖p2 − p1‖² (4.18); row ``i`` of ``P`` =
+    (p1, p2, ‖p2 − p1‖², r² ‖p2 − p1‖²)."""
+    dd = P[i, 6]
     if not dd > 0.0:
         return False
-    x1 = p1[0]
-    y1 = p1[1]
-    z1 = p1[2]
-    x2 = p2[0]
-    y2 = p2[1]
-    z2 = p2[2]
+    x1 = P[i, 0]
+    y1 = P[i, 1]
+    z1 = P[i, 2]
+    x2 = P[i, 3]
+    y2 = P[i, 4]
+    z2 = P[i, 5]
     dx = x2 - x1
     dy = y2 - y1
     dz = z2 - z1
@@ -59,159 +71,68 @@ def in_cylinder(px, py, pz, p1, p2, dd, r2dd):
     cx = ay * bz - az * by
     cy = az * bx - ax * bz
     cz = ax * by - ay * bx
-    return cx * cx + cy * cy + cz * cz < r2dd
+    return cx * cx + cy * cy + cz * cz < P[i, 7]
 
 
 @njit(inline="always")
-def in_ellipsoid(px, py, pz, c, R, ia2, ib2):
-    """(4.24) then x²/a² + (y² + z²)/b² < 1 (4.19); x²/a² ≥ 1 already decides (adding
-    a non-negative term cannot bring a rounded sum back below 1)."""
-    dx = px - c[0]
-    dy = py - c[1]
-    dz = pz - c[2]
-    x = dx * R[0, 0] + dy * R[1, 0] + dz * R[2, 0]
-    xx = x * x * ia2
+def in_ellipsoid(px, py, pz, P, i):
+    """(4.24) then x²/a² + (y² + z²)/b² < 1 (4.19); row ``i`` of ``P`` = (c, R row-major, 1/a²,
+    1/b²). x²/a² ≥ 1 already decides (adding a non-negative term cannot bring a
+    rounded sum back below 1)."""
+    dx = px - P[i, 0]
+    dy = py - P[i, 1]
+    dz = pz - P[i, 2]
+    x = dx * P[i, 3] + dy * P[i, 6] + dz * P[i, 9]
+    xx = x * x * P[i, 12]
     if xx >= 1.0:
         return False
-    y = dx * R[0, 1] + dy * R[1, 1] + dz * R[2, 1]
-    z = dx * R[0, 2] + dy * R[1, 2] + dz * R[2, 2]
-    return xx + (y * y + z * z) * ib2 < 1.0
-
-
-@njit(parallel=True, cache=True)
-def remove_spheres(points, labels, win, centres, r2, codes, candidate):
-    """Label candidate pixels inside a sphere with the sphere's code."""
-    h = labels.shape[0]
-    n = centres.shape[0]
-    for v in prange(h):
-        for s in range(n - 1, -1, -1):
-            if v < win[s, 2] or v >= win[s, 3]:
-                continue
-            c = centres[s]
-            rr = r2[s]
-            code = codes[s]
-            for u in range(win[s, 0], win[s, 1]):
-                if labels[v, u] == candidate and in_sphere(
-                        points[v, u, 0], points[v, u, 1], points[v, u, 2], c, rr):
-                    labels[v, u] = code
-
-
-@njit(parallel=True, cache=True)
-def remove_cylinders(points, labels, win, p1, p2, dd, r2dd, codes, candidate):
-    """Label candidate pixels inside a cylinder with the cylinder's code."""
-    h = labels.shape[0]
-    n = p1.shape[0]
-    for v in prange(h):
-        for s in range(n - 1, -1, -1):
-            if v < win[s, 2] or v >= win[s, 3]:
-                continue
-            a = p1[s]
-            b = p2[s]
-            q = dd[s]
-            rr = r2dd[s]
-            code = codes[s]
-            for u in range(win[s, 0], win[s, 1]):
-                if labels[v, u] == candidate and in_cylinder(
-                        points[v, u, 0], points[v, u, 1], points[v, u, 2], a, b, q, rr):
-                    labels[v, u] = code
-
-
-@njit(parallel=True, cache=True)
-def remove_ellipsoids(points, labels, win, centres, frames, ia2, ib2, codes, candidate):
-    """Label candidate pixels inside an ellipsoid with the ellipsoid's code."""
-    h = labels.shape[0]
-    n = centres.shape[0]
-    for v in prange(h):
-        for s in range(n - 1, -1, -1):
-            if v < win[s, 2] or v >= win[s, 3]:
-                continue
-            c = centres[s]
-            R = frames[s]
-            ia = ia2[s]
-            ib = ib2[s]
-            code = codes[s]
-            for u in range(win[s, 0], win[s, 1]):
-                if labels[v, u] == candidate and in_ellipsoid(
-                        points[v, u, 0], points[v, u, 1], points[v, u, 2], c, R, ia, ib):
-                    labels[v, u] = code
+    y = dx * P[i, 4] + dy * P[i, 7] + dz * P[i, 10]
+    z = dx * P[i, 5] + dy * P[i, 8] + dz * P[i, 11]
+    return xx + (y * y + z * z) * P[i, 13] < 1.0
 
 
 @njit(inline="always")
-def _nearest(px, py, pz, p1, e, lam, offset, per_seg):
-    """Index (0..per_seg−1) of the shape centre nearest p along a segment."""
-    t = ((px - p1[0]) * e[0] + (py - p1[1]) * e[1] + (pz - p1[2]) * e[2]) * lam - offset
+def _inside(method, px, py, pz, P, i):
+    if method == SPHERES:
+        return in_sphere(px, py, pz, P, i)
+    if method == CYLINDERS:
+        return in_cylinder(px, py, pz, P, i)
+    return in_ellipsoid(px, py, pz, P, i)
+
+
+@njit(inline="always")
+def _in_segment(method, px, py, pz, k, A, P, scale, offset, per):
+    """Whether a shape of segment k contains p: a capsule cull (every shape of the
+    segment lies inside it), then the shapes nearest p along the segment.
+    ``A[k]`` = (p1, d = p2 − p1, e = d/‖d‖², capsule radius²)."""
+    ax = px - A[k, 0]
+    ay = py - A[k, 1]
+    az = pz - A[k, 2]
+    t = ax * A[k, 6] + ay * A[k, 7] + az * A[k, 8]
+    tc = min(max(t, 0.0), 1.0)
+    qx = ax - tc * A[k, 3]
+    qy = ay - tc * A[k, 4]
+    qz = az - tc * A[k, 5]
+    if qx * qx + qy * qy + qz * qz > A[k, 9]:
+        return False
+    # index (0..per−1) of the shape centre nearest p along the segment
+    t = t * scale - offset
     if t <= 0.0:
-        return 0
-    if t >= per_seg - 1.0:
-        return per_seg - 1
-    return int(np.floor(t + 0.5))
-
-
-@njit(inline="always")
-def _near_segment(px, py, pz, p1, d, e, cap2):
-    """Whether p is within the capsule of squared radius cap2 around segment p1 + t d
-    (a cull: every shape of the segment lies inside that capsule)."""
-    ax = px - p1[0]
-    ay = py - p1[1]
-    az = pz - p1[2]
-    t = ax * e[0] + ay * e[1] + az * e[2]
-    t = min(max(t, 0.0), 1.0)
-    qx = ax - t * d[0]
-    qy = ay - t * d[1]
-    qz = az - t * d[2]
-    return qx * qx + qy * qy + qz * qz <= cap2
-
-
-@njit(inline="always")
-def _in_ball(px, py, pz, c, r2):
-    dx = px - c[0]
-    dy = py - c[1]
-    dz = pz - c[2]
-    return dx * dx + dy * dy + dz * dz < r2
-
-
-@njit(inline="always")
-def _tile_prepass(points, labels, status, use_status, v0, v1, u0, u1, wc, wr2, candidate,
-                  outside, bb):
-    """Workspace test of a tile's candidates (outside → ``outside``); box of the rest.
-    With ``use_status`` the cloud already flagged the points outside the workspace
-    ball (status 3, the same test done when the point was computed)."""
-    n = 0
-    for i in range(3):
-        bb[0, i] = np.inf
-        bb[1, i] = -np.inf
-    for v in range(v0, v1):
-        for u in range(u0, u1):
-            if labels[v, u] != candidate:
-                continue
-            if use_status:
-                if status[v, u] == 3:
-                    labels[v, u] = outside
-                    continue
-                px = points[v, u, 0]
-                py = points[v, u, 1]
-                pz = points[v, u, 2]
-            else:
-                px = points[v, u, 0]
-                py = points[v, u, 1]
-                pz = points[v, u, 2]
-                if not _in_ball(px, py, pz, wc, wr2):
-                    labels[v, u] = outside
-                    continue
-            n += 1
-            bb[0, 0] = min(bb[0, 0], px)
-            bb[0, 1] = min(bb[0, 1], py)
-            bb[0, 2] = min(bb[0, 2], pz)
-            bb[1, 0] = max(bb[1, 0], px)
-            bb[1, 1] = max(bb[1, 1], py)
-            bb[1, 2] = max(bb[1, 2], pz)
-    return n
+        j = 0
+    elif t >= per - 1.0:
+        j = per - 1
+    else:
+        j = int(np.floor(t + 0.5))
+    for jj in range(max(j - 1, 0), min(j + 2, per)):
+        if _inside(method, px, py, pz, P, k * per + jj):
+            return True
+    return False
 
 
 @njit(inline="always")
 def _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst):
-    """Segments whose enlarged window meets the tile and whose box meets the tile's
-    point box, in segment order; returns how many were written to ``lst``."""
+    """Segments whose window meets the tile and whose box meets the tile's point box,
+    in segment order; returns how many were written to ``lst``."""
     m = 0
     for k in range(segwin.shape[0]):
         if segwin[k, 0] >= u1 or segwin[k, 1] <= u0 or segwin[k, 2] >= v1 \
@@ -226,143 +147,170 @@ def _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst):
 
 
 @njit(parallel=True, cache=True)
-def crop_spheres(points, labels, status, use_status, segwin, box, wc, wr2, seg_p1, seg_d,
-                 seg_e, cap2, lam, centres, r2, candidate, outside, tile):
-    """Candidates outside the workspace or every enlarged sphere get ``outside``."""
-    h, w = labels.shape
-    nseg = segwin.shape[0]
-    per = lam + 1
+def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
+          points, labels, status, use_status, candidate, outside, codes,
+          method, scale, offset, per, remove, r_win, r_box, r_axis, r_prm,
+          crop, c_win, c_box, c_axis, c_prm, wc, wr2, ball_first, floor, tile,
+          want_robot, kept_pts, kept_idx, rob_pts, rob_idx, counts):
+    """Removal, reach crop and floor crop, tile by tile (module doc).
+
+    Source: with ``from_depth`` the valid pixels of ``depth`` back-projected ((4.5),
+    (4.12), the arithmetic of :func:`sensing.cloud.depth_to_cloud`; ``xcol[u] =
+    (u − c_x)/f_x``), else the ``candidate`` pixels of the organised cloud ``points``
+    (``use_status``: its status 3 marks the points outside the workspace ball).
+    Sink: with ``from_depth`` the kept points (and, with ``want_robot``, the robot
+    points) with their flat pixel indices, written per band of ``tile`` rows at
+    band × tile × width, ``counts[band] = (kept, robot)``; else ``labels`` in place
+    (the segment's code, or ``outside``). ``remove`` / ``crop`` switch the stages;
+    ``ball_first``: the workspace test comes first (only when no robot shape can hold
+    a point outside the ball); ``floor`` = −inf for no floor crop."""
+    if from_depth:
+        h, w = depth.shape
+    else:
+        h, w = labels.shape
+    nseg = r_win.shape[0]
     nty = (h + tile - 1) // tile
-    ntx = (w + tile - 1) // tile
+    r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
+    r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
+    r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
+    t0, t1, t2 = t[0], t[1], t[2]
     for ty in prange(nty):
-        lst = np.empty(nseg, dtype=np.int64)
+        r_lst = np.empty(nseg, dtype=np.int64)
+        c_lst = np.empty(nseg, dtype=np.int64)
+        buf = np.empty((tile * tile, 3))
+        pix = np.empty(tile * tile, dtype=np.int64)
+        out_ball = np.empty(tile * tile, dtype=np.bool_)
         bb = np.empty((2, 3))
+        base = ty * tile * w
+        nk = 0
+        nr = 0
         v0 = ty * tile
         v1 = min(v0 + tile, h)
-        for tx in range(ntx):
-            u0 = tx * tile
+        for u0 in range(0, w, tile):
             u1 = min(u0 + tile, w)
-            if _tile_prepass(points, labels, status, use_status, v0, v1, u0, u1, wc, wr2,
-                             candidate, outside, bb) == 0:
-                continue
-            m = _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst)
-            last = -1  # the segment that held the previous point: tried first
+            # 1. the tile's candidate points and their box
+            n = 0
+            for i in range(3):
+                bb[0, i] = np.inf
+                bb[1, i] = -np.inf
             for v in range(v0, v1):
+                yv = (v - cy) / fy
                 for u in range(u0, u1):
-                    if labels[v, u] != candidate:
+                    if from_depth:
+                        z = depth[v, u] * depth_scale
+                        if not (z >= zmin and z <= zmax):
+                            continue
+                        xd = xcol[u] * z
+                        yd = yv * z
+                        x = r00 * xd + r01 * yd + r02 * z + t0
+                        y = r10 * xd + r11 * yd + r12 * z + t1
+                        zz = r20 * xd + r21 * yd + r22 * z + t2
+                    else:
+                        if labels[v, u] != candidate:
+                            continue
+                        x = points[v, u, 0]
+                        y = points[v, u, 1]
+                        zz = points[v, u, 2]
+                    ob = False
+                    if crop:
+                        if use_status and not from_depth:
+                            ob = status[v, u] == 3
+                        else:
+                            dx = x - wc[0]
+                            dy = y - wc[1]
+                            dz = zz - wc[2]
+                            ob = not dx * dx + dy * dy + dz * dz < wr2
+                    if ob and ball_first:
+                        if not from_depth:
+                            labels[v, u] = outside
                         continue
-                    px = points[v, u, 0]
-                    py = points[v, u, 1]
-                    pz = points[v, u, 2]
-                    inside = False
-                    for i in range(-1, m):
-                        k = last if i < 0 else lst[i]
-                        if k < 0 or (i >= 0 and k == last):
-                            continue
-                        if not _near_segment(px, py, pz, seg_p1[k], seg_d[k], seg_e[k],
-                                             cap2[k]):
-                            continue
-                        j = _nearest(px, py, pz, seg_p1[k], seg_e[k], lam, 0.0, per)
-                        for jj in range(max(j - 1, 0), min(j + 2, per)):
-                            s = k * per + jj
-                            if in_sphere(px, py, pz, centres[s], r2[s]):
+                    buf[n, 0] = x
+                    buf[n, 1] = y
+                    buf[n, 2] = zz
+                    pix[n] = v * w + u
+                    out_ball[n] = ob
+                    n += 1
+                    bb[0, 0] = min(bb[0, 0], x)
+                    bb[0, 1] = min(bb[0, 1], y)
+                    bb[0, 2] = min(bb[0, 2], zz)
+                    bb[1, 0] = max(bb[1, 0], x)
+                    bb[1, 1] = max(bb[1, 1], y)
+                    bb[1, 2] = max(bb[1, 2], zz)
+            if n == 0:
+                continue
+            # 2. the segments that can hold them
+            mr = _tile_segments(r_win, r_box, v0, v1, u0, u1, bb, r_lst) if remove else 0
+            mc = _tile_segments(c_win, c_box, v0, v1, u0, u1, bb, c_lst) if crop else 0
+            # 3. each point: robot (highest segment), else outside, else kept. The
+            # enlarged segment that holds a point moves to the front of c_lst (tried
+            # first for the next point). Written out here, not in a helper: numba
+            # would count references of the arrays passed to it at every point.
+            for i in range(n):
+                px = buf[i, 0]
+                py = buf[i, 1]
+                pz = buf[i, 2]
+                res = -1  # kept
+                for j in range(mr - 1, -1, -1):
+                    k = r_lst[j]
+                    if _in_segment(method, px, py, pz, k, r_axis, r_prm, scale, offset, per):
+                        res = k
+                        break
+                if res == -1 and crop:
+                    if out_ball[i]:
+                        res = -2
+                    else:
+                        inside = False
+                        for j in range(mc):
+                            k = c_lst[j]
+                            if _in_segment(method, px, py, pz, k, c_axis, c_prm, scale,
+                                           offset, per):
                                 inside = True
+                                if j > 0:
+                                    c_lst[j] = c_lst[0]
+                                    c_lst[0] = k
                                 break
-                        if inside:
-                            last = k
-                            break
-                    if not inside:
-                        labels[v, u] = outside
+                        if not inside:
+                            res = -2
+                if res == -1 and pz < floor:
+                    res = -2
+                if from_depth:
+                    if res == -1:
+                        kept_pts[base + nk, 0] = px
+                        kept_pts[base + nk, 1] = py
+                        kept_pts[base + nk, 2] = pz
+                        kept_idx[base + nk] = pix[i]
+                        nk += 1
+                    elif res >= 0:
+                        if want_robot:
+                            rob_pts[base + nr, 0] = px
+                            rob_pts[base + nr, 1] = py
+                            rob_pts[base + nr, 2] = pz
+                            rob_idx[base + nr] = pix[i]
+                        nr += 1
+                elif res != -1:
+                    q = pix[i]
+                    labels[q // w, q % w] = codes[res] if res >= 0 else outside
+        if from_depth:
+            counts[ty, 0] = nk
+            counts[ty, 1] = nr
 
 
-@njit(parallel=True, cache=True)
-def crop_ellipsoids(points, labels, status, use_status, segwin, box, wc, wr2, seg_p1, seg_d,
-                    seg_e, cap2, lam, centres, frames, ia2, ib2, candidate, outside, tile):
-    """Candidates outside the workspace or every enlarged ellipsoid get ``outside``."""
-    h, w = labels.shape
-    nseg = segwin.shape[0]
-    nty = (h + tile - 1) // tile
-    ntx = (w + tile - 1) // tile
-    for ty in prange(nty):
-        lst = np.empty(nseg, dtype=np.int64)
-        bb = np.empty((2, 3))
-        v0 = ty * tile
-        v1 = min(v0 + tile, h)
-        for tx in range(ntx):
-            u0 = tx * tile
-            u1 = min(u0 + tile, w)
-            if _tile_prepass(points, labels, status, use_status, v0, v1, u0, u1, wc, wr2,
-                             candidate, outside, bb) == 0:
+@njit(cache=True)
+def robot_points(points, method, scale, offset, per, box, axis, prm, out):
+    """``out[i]`` = whether point i (N, 3) is inside a shape of any segment (the
+    box, capsule and nearest-shape culls of :func:`classify`)."""
+    for i in range(points.shape[0]):
+        px = points[i, 0]
+        py = points[i, 1]
+        pz = points[i, 2]
+        out[i] = False
+        for k in range(box.shape[0] - 1, -1, -1):
+            if px < box[k, 0, 0] or px > box[k, 1, 0] or py < box[k, 0, 1] \
+                    or py > box[k, 1, 1] or pz < box[k, 0, 2] or pz > box[k, 1, 2]:
                 continue
-            m = _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst)
-            last = -1  # the segment that held the previous point: tried first
-            for v in range(v0, v1):
-                for u in range(u0, u1):
-                    if labels[v, u] != candidate:
-                        continue
-                    px = points[v, u, 0]
-                    py = points[v, u, 1]
-                    pz = points[v, u, 2]
-                    inside = False
-                    for i in range(-1, m):
-                        k = last if i < 0 else lst[i]
-                        if k < 0 or (i >= 0 and k == last):
-                            continue
-                        if not _near_segment(px, py, pz, seg_p1[k], seg_d[k], seg_e[k],
-                                             cap2[k]):
-                            continue
-                        j = _nearest(px, py, pz, seg_p1[k], seg_e[k], lam, 0.5, lam)
-                        for jj in range(max(j - 1, 0), min(j + 2, lam)):
-                            s = k * lam + jj
-                            if in_ellipsoid(px, py, pz, centres[s], frames[s], ia2[s], ib2[s]):
-                                inside = True
-                                break
-                        if inside:
-                            last = k
-                            break
-                    if not inside:
-                        labels[v, u] = outside
-
-
-@njit(parallel=True, cache=True)
-def crop_cylinders(points, labels, status, use_status, segwin, box, wc, wr2, p1, p2, dd, r2dd,
-                   candidate, outside, tile):
-    """Candidates outside the workspace or every enlarged cylinder get ``outside``."""
-    h, w = labels.shape
-    nseg = segwin.shape[0]
-    nty = (h + tile - 1) // tile
-    ntx = (w + tile - 1) // tile
-    for ty in prange(nty):
-        lst = np.empty(nseg, dtype=np.int64)
-        bb = np.empty((2, 3))
-        v0 = ty * tile
-        v1 = min(v0 + tile, h)
-        for tx in range(ntx):
-            u0 = tx * tile
-            u1 = min(u0 + tile, w)
-            if _tile_prepass(points, labels, status, use_status, v0, v1, u0, u1, wc, wr2,
-                             candidate, outside, bb) == 0:
-                continue
-            m = _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst)
-            last = -1  # the segment that held the previous point: tried first
-            for v in range(v0, v1):
-                for u in range(u0, u1):
-                    if labels[v, u] != candidate:
-                        continue
-                    px = points[v, u, 0]
-                    py = points[v, u, 1]
-                    pz = points[v, u, 2]
-                    inside = False
-                    for i in range(-1, m):
-                        k = last if i < 0 else lst[i]
-                        if k < 0 or (i >= 0 and k == last):
-                            continue
-                        if in_cylinder(px, py, pz, p1[k], p2[k], dd[k], r2dd[k]):
-                            inside = True
-                            last = k
-                            break
-                    if not inside:
-                        labels[v, u] = outside
+            if _in_segment(method, px, py, pz, k, axis, prm, scale, offset, per):
+                out[i] = True
+                break
 
 
 @njit(parallel=True, cache=True)

@@ -17,9 +17,10 @@ from hri_tools.config import Config, Segment
 from hri_tools.filtering import fast
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.errors import FilterError
+from hri_tools.filtering.obstacles import ObstaclePoints, obstacle_points
 from hri_tools.filtering.reach import Workspace, crop_floor, workspace_ball
 from hri_tools.filtering.reference import label_reference
-from hri_tools.filtering.segments import LinkSegments, padded_segments, resolve_padding
+from hri_tools.filtering.segments import LinkSegments, SegmentPlan, resolve_padding
 from hri_tools.filtering.shapes import ShapeSet, build_shapes, check_method
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.robot import RobotModel
@@ -86,6 +87,7 @@ class RobotFilter:
             raise FilterError(f"reach margin {reach_margin!r} m must be ≥ 0")
         if not 0.0 < min_range < max_range:
             raise FilterError(f"range gate [{min_range}, {max_range}] m is not valid")
+        self._plan = SegmentPlan(model, self.padding, self.padding_per_link, self.table)
         self.reach_margin = reach_margin
         self.min_height = float(min_height)
         self.min_range = float(min_range)
@@ -108,7 +110,7 @@ class RobotFilter:
 
     def segments(self, q: ArrayLike) -> LinkSegments:
         """Padded segments at ``q`` (all joints of the model)."""
-        return padded_segments(self.model, q, self.padding, self.padding_per_link, self.table)
+        return self._plan.at(q)
 
     def shapes(self, q: ArrayLike) -> ShapeSet:
         """The method's shapes at ``q``."""
@@ -124,16 +126,26 @@ class RobotFilter:
         enlarged = shapes.enlarged(self.reach_margin) if self.reach_margin is not None else None
         if reference:
             labels = label_reference(cloud, shapes, enlarged, self.workspace)
+            crop_floor(labels, cloud.points, self.min_height)
         else:
-            n = self.threads
-            labels = fast.initial_labels(cloud, out, n)
-            fast.remove_robot(cloud, labels, shapes, camera, T, self.min_range,
-                              self.max_range, n)
-            if enlarged is not None:
-                fast.crop(cloud, labels, enlarged, self.workspace, camera, T, self.min_range,
-                          self.max_range, n)
-        crop_floor(labels, cloud.points, self.min_height)
+            labels = fast.initial_labels(cloud, out, self.threads)
+            fast.classify(cloud, labels, shapes, enlarged, self.workspace, camera, T,
+                          self.min_range, self.max_range, self.min_height, self.threads)
         return labels, shapes
+
+    def obstacles(self, depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
+                  q: ArrayLike, with_robot: bool = False) -> ObstaclePoints:
+        """Only the kept points of a frame (and the robot pixels' count, or points),
+        without the organised cloud and label image: :mod:`obstacles`."""
+        return obstacle_points(self, depth, camera, T_bd, q, with_robot)
+
+    def robot_points(self, points: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
+                     q: ArrayLike) -> NDArray[np.bool_]:
+        """Per base-frame point (N, 3), whether the robot at ``q`` contains it (e.g. a
+        second robot configuration tested on the points a first filtering kept)."""
+        return fast.robot_points(np.asarray(points, dtype=float), self.shapes(q), camera,
+                                 np.asarray(T_bd, dtype=float), self.min_range,
+                                 self.max_range)
 
     def __call__(self, depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike, q: ArrayLike,
                  reference: bool = False, out: FilterResult | None = None) -> FilterResult:

@@ -78,3 +78,27 @@ def padded_segments(model: RobotModel, q: ArrayLike, padding: float = 0.0,
     return LinkSegments(seg.names, seg.links, segment_codes(model, seg.links),
                         np.ascontiguousarray(seg.ends, dtype=float),
                         np.asarray(seg.radii, dtype=float) + pad)
+
+
+class SegmentPlan:
+    """:func:`padded_segments` for one table and padding, with everything that does not
+    depend on q worked out once (names, codes, padded radii, where each end's link
+    sits in the model's pose array): :meth:`at` gives the same values."""
+
+    def __init__(self, model: RobotModel, padding: float = 0.0,
+                 padding_per_link: Mapping[str, float] | None = None,
+                 table: Mapping[str, Segment] | None = None) -> None:
+        table = table if table is not None else model.config.segments
+        self.model = model
+        rest = padded_segments(model, np.zeros(model.n), padding, padding_per_link, table)
+        self.names, self.links, self.codes, self.radii = (rest.names, rest.links,
+                                                           rest.codes, rest.radii)
+        row = {ln: i for i, ln in enumerate(model.tree_links)}
+        self._rows = np.array([[row[s.link], row[s.end]] for s in table.values()],
+                              dtype=np.intp).reshape(-1, 2)
+
+    def at(self, q: ArrayLike) -> LinkSegments:
+        """The padded segments at ``q`` (all joints)."""
+        poses = self.model.link_pose_array(q)
+        ends = np.ascontiguousarray(poses[self._rows, :3, 3])
+        return LinkSegments(self.names, self.links, self.codes, ends, self.radii.copy())

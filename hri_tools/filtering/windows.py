@@ -10,6 +10,7 @@ side: conservative, so testing only its pixels gives exactly the full result.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hri_tools.geometry.camera import PinholeCamera
@@ -19,54 +20,51 @@ Array = NDArray[np.float64]
 EPS = 1e-6  # m added around every box (far above rounding of the cloud)
 
 
-def _axis_range(a0: Array, a1: Array, z0: Array, z1: Array, f: float, c: float,
-                n: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    tmin = np.minimum(a0 / z0, a0 / z1)
-    tmax = np.maximum(a1 / z0, a1 / z1)
-    lo = np.floor(np.clip(f * tmin + c, -2.0, n + 2.0)) - 1
-    hi = np.ceil(np.clip(f * tmax + c, -2.0, n + 2.0)) + 2
-    return (np.clip(lo, 0, n).astype(np.int64), np.clip(hi, 0, n).astype(np.int64))
+@njit(inline="always")
+def _axis_range(a0: float, a1: float, z0: float, z1: float, f: float, c: float,
+                n: int) -> tuple[int, int]:
+    tmin = min(a0 / z0, a0 / z1)
+    tmax = max(a1 / z0, a1 / z1)
+    lo = np.floor(min(max(f * tmin + c, -2.0), n + 2.0)) - 1
+    hi = np.ceil(min(max(f * tmax + c, -2.0), n + 2.0)) + 2
+    return int(min(max(lo, 0), n)), int(min(max(hi, 0), n))
+
+
+@njit(inline="always")
+def window(lo, hi, fx, fy, cx, cy, width, height, zmin, zmax, eps, out):
+    """The window [u0, u1, v0, v1) of one box (lo, hi) in the camera frame, into
+    ``out`` (zeros when empty)."""
+    x0 = lo[0] - eps
+    y0 = lo[1] - eps
+    x1 = hi[0] + eps
+    y1 = hi[1] + eps
+    z0 = max(lo[2] - eps, zmin - eps)
+    z1 = min(hi[2] + eps, zmax + eps)
+    out[:] = 0
+    if not (z0 <= z1 and x0 <= x1 and y0 <= y1 and lo[2] - eps <= hi[2] + eps):
+        return
+    u0, u1 = _axis_range(x0, x1, z0, z1, fx, cx, width)
+    v0, v1 = _axis_range(y0, y1, z0, z1, fy, cy, height)
+    if u0 < u1 and v0 < v1:
+        out[0] = u0
+        out[1] = u1
+        out[2] = v0
+        out[3] = v1
+
+
+@njit(cache=True)
+def _windows(lo, hi, fx, fy, cx, cy, width, height, zmin, zmax, eps, out):
+    for s in range(lo.shape[0]):
+        window(lo[s], hi[s], fx, fy, cx, cy, width, height, zmin, zmax, eps, out[s])
 
 
 def pixel_windows(lo: Array, hi: Array, camera: PinholeCamera, zmin: float,
                   zmax: float) -> NDArray[np.int64]:
     """Half-open windows (S, 4) = [u0, u1, v0, v1) of boxes (lo, hi) given in the
-    camera frame; an empty window has u0 = u1 = v0 = v1 = 0."""
-    lo = np.asarray(lo, dtype=float) - EPS
-    hi = np.asarray(hi, dtype=float) + EPS
-    z0 = np.maximum(lo[:, 2], zmin - EPS)
-    z1 = np.minimum(hi[:, 2], zmax + EPS)
-    empty = ~((z0 <= z1) & np.all(lo <= hi, axis=1))
-    z0 = np.where(empty, 1.0, z0)
-    z1 = np.where(empty, 1.0, z1)
-    safe_lo = np.where(empty[:, None], 0.0, lo)
-    safe_hi = np.where(empty[:, None], 0.0, hi)
-    u0, u1 = _axis_range(safe_lo[:, 0], safe_hi[:, 0], z0, z1, camera.fx, camera.cx,
-                         camera.width)
-    v0, v1 = _axis_range(safe_lo[:, 1], safe_hi[:, 1], z0, z1, camera.fy, camera.cy,
-                         camera.height)
-    win = np.stack([u0, u1, v0, v1], axis=1)
-    empty |= (u0 >= u1) | (v0 >= v1)
-    win[empty] = 0
-    return np.ascontiguousarray(win)
-
-
-def segment_windows(win: NDArray[np.int64], segment: NDArray[np.intp],
-                    n_segments: int) -> NDArray[np.int64]:
-    """Per segment, the bounding window of its shapes' windows (K, 4); ``segment``
-    is sorted (shapes stored segment after segment)."""
-    big = np.iinfo(np.int64).max
-    empty = (win[:, 0] >= win[:, 1]) | (win[:, 2] >= win[:, 3])
-    lo = np.where(empty[:, None], big, win[:, [0, 2]])
-    hi = np.where(empty[:, None], -1, win[:, [1, 3]])
-    starts = np.searchsorted(segment, np.arange(n_segments))
-    has = np.bincount(segment, minlength=n_segments) > 0
-    out = np.zeros((n_segments, 4), dtype=np.int64)
-    if not has.any():
-        return out
-    mins = np.minimum.reduceat(lo, starts[has], axis=0)
-    maxs = np.maximum.reduceat(hi, starts[has], axis=0)
-    block = np.stack([mins[:, 0], maxs[:, 0], mins[:, 1], maxs[:, 1]], axis=1)
-    block[(block[:, 0] >= block[:, 1]) | (block[:, 2] >= block[:, 3])] = 0
-    out[has] = block
+    camera frame; an empty window has u0 = u1 = v0 = v1 = 0. Compiled."""
+    lo = np.ascontiguousarray(lo, dtype=float)
+    hi = np.ascontiguousarray(hi, dtype=float)
+    out = np.empty((lo.shape[0], 4), dtype=np.int64)
+    _windows(lo, hi, float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
+             int(camera.width), int(camera.height), float(zmin), float(zmax), EPS, out)
     return out

@@ -80,10 +80,13 @@ class JointTrajectory:
         return len(self.stamps_ns)
 
     def at(self, t_ns: int, tolerance_ns: int = DEFAULT_TOLERANCE_NS) -> JointMatch:
-        """The joint state at ``t_ns`` (module doc)."""
-        stamps = self.stamps_ns.tolist()
-        return match(stamps, list(self.position),
-                     None if self.velocity is None else list(self.velocity), int(t_ns),
+        """The joint state at ``t_ns`` (module doc); only the samples around ``t_ns``
+        (the last at or before it and the next) take part in the match."""
+        t = int(t_ns)
+        i = int(np.searchsorted(self.stamps_ns, t, side="right")) - 1
+        lo, hi = max(i, 0), min(i + 2, len(self.stamps_ns))
+        return match(self.stamps_ns[lo:hi].tolist(), self.position[lo:hi],
+                     None if self.velocity is None else self.velocity[lo:hi], t,
                      tolerance_ns)
 
     def at_many(self, t_ns: np.ndarray, tolerance_ns: int = DEFAULT_TOLERANCE_NS

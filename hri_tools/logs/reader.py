@@ -265,7 +265,11 @@ class LogReader:
         """Every joint state of ``topic`` (stamps must not go backwards)."""
         from hri_tools.logs.interpolate import JointStream
 
-        self.topic(topic, sch.JOINT_STATE)
+        info = self.topic(topic, sch.JOINT_STATE)
+        if info.message_encoding == sch.MESSAGE_ENCODING:
+            traj = self._joint_block(topic)
+            if traj is not None:
+                return traj
         stream = JointStream(topic)
         cache: dict = {}
         for _, msg in ((t, m) for t, m in self._decoded_js(topic, cache)):
@@ -276,6 +280,43 @@ class LogReader:
             vel = np.array(stream.velocities).reshape(-1, n)
         return JointTrajectory(topic, stream.names or (), np.array(stream.stamps, dtype=np.int64),
                                np.array(stream.positions, dtype=float).reshape(-1, n), vel)
+
+    def _joint_block(self, topic: str, batch: int = 65536) -> JointTrajectory | None:
+        """:func:`joint_block.decode_block` over batches of messages; None (decode
+        one by one) unless every batch has the first one's layout and the stamps
+        never go backwards."""
+        from hri_tools.logs.joint_block import JointBlock, decode_block
+
+        blocks: list[JointBlock] = []
+        datas: list[bytes] = []
+        it = self.messages([topic])
+        while True:
+            datas.clear()
+            for _, m in it:
+                datas.append(bytes(m.data))
+                if len(datas) == batch:
+                    break
+            if not datas:
+                break
+            try:
+                b = decode_block(datas)
+            except CdrError:
+                return None  # the message-by-message pass names the bad message
+            if b is None or (blocks and (b.names != blocks[0].names or
+                                         (b.velocity is None) != (blocks[0].velocity is None))):
+                return None
+            blocks.append(b)
+            if len(datas) < batch:
+                break
+        if not blocks:
+            return None
+        stamps = np.concatenate([b.stamps_ns for b in blocks])
+        if not bool(np.all(np.diff(stamps) >= 0)):
+            return None
+        vel = None if blocks[0].velocity is None else \
+            np.concatenate([b.velocity for b in blocks if b.velocity is not None])
+        return JointTrajectory(topic, blocks[0].names, stamps,
+                               np.concatenate([b.position for b in blocks]), vel)
 
     def _decoded_js(self, topic: str, cache: dict) -> Iterator[tuple[int, dec.JointStateMsg]]:
         info = self.topic(topic)

@@ -11,9 +11,11 @@ Which robot is removed (``remove_at``):
 - ``"logged"``: the robot as the log recorded it (joint state interpolated to the
   frame stamp): the robot that is really in the image;
 - ``"replayed"``: the replayed robot's own joint angles (the issue's wording);
-- ``"both"`` (default): a pixel is an obstacle only if neither removes it, and
-  the reach crop is taken around the replayed robot, the one being controlled.
-  With the configuration of the recording both robots coincide.
+- ``"both"`` (default): a pixel is an obstacle only if neither removes it: the
+  replayed robot's filter runs on the frame (the reach crop is taken around the
+  replayed robot, the one being controlled), then the logged robot is removed from
+  the obstacle pixels it left. With the configuration of the recording both robots
+  coincide.
 """
 
 from __future__ import annotations
@@ -21,13 +23,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from hri_tools.config import Config
 from hri_tools.errors import InputError
 from hri_tools.filtering import RobotFilter
-from hri_tools.filtering import labels as lab
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.robot import RobotModel
 
@@ -62,32 +62,6 @@ def voxel_downsample(points: Array, voxel: float) -> Array:
     return np.ascontiguousarray(out[order])
 
 
-@njit(cache=True)
-def _select(labels: np.ndarray, also_robot: np.ndarray, use_also: bool, kept_code: int,
-            robot_lo: int, robot_hi: int) -> tuple[np.ndarray, np.ndarray]:
-    """Flat indices of kept obstacle points (label ``kept`` and not removed by the
-    other robot) and of robot points, in pixel order."""
-    flat = labels.ravel()
-    n = flat.shape[0]
-    keep = np.empty(n, np.int64)
-    robot = np.empty(n, np.int64)
-    nk = 0
-    nr = 0
-    for i in range(n):
-        c = flat[i]
-        is_robot = robot_lo <= c <= robot_hi
-        if use_also and not is_robot:
-            a = also_robot[i]
-            is_robot = robot_lo <= a <= robot_hi
-        if is_robot:
-            robot[nr] = i
-            nr += 1
-        elif c == kept_code:
-            keep[nk] = i
-            nk += 1
-    return keep[:nk], robot[:nr]
-
-
 class Perception:
     """Robot removal and downsampling of depth frames for the controller."""
 
@@ -100,27 +74,34 @@ class Perception:
         self.method = self.filter.method
         self.remove_at = remove_at
         self.voxel = config.filter.voxel if voxel is None else float(voxel)
-        self._empty = np.zeros((1, 1), np.uint16)
+        if self.voxel > 0:
+            import numba
+
+            numba.get_num_threads()  # start numba's threads before open3d loads its own
+            import open3d  # noqa: F401  (loaded here, in the set-up, not at the first frame)
 
     def __call__(self, depth_mm: NDArray[np.uint16], camera: PinholeCamera, T_bd: Array,
                  q_logged: Array | None, q_replayed: Array,
                  with_removed: bool = False) -> FrameCloud:
         """The obstacle cloud of one frame (robot configurations: all joints, model
         order); ``with_removed`` also returns the removed robot points."""
-        also = self._empty
         if self.remove_at == "logged":
             if q_logged is None:
                 raise PerceptionError("remove_at='logged' needs the logged joint state")
-            res = self.filter(depth_mm, camera, T_bd, q_logged)
+            obs = self.filter.obstacles(depth_mm, camera, T_bd, q_logged, with_removed)
         else:
-            res = self.filter(depth_mm, camera, T_bd, q_replayed)
-            same = q_logged is not None and np.array_equal(q_logged, q_replayed)
-            if self.remove_at == "both" and q_logged is not None and not same:
-                also, _ = self.filter.label_cloud(res.cloud, camera, T_bd, q_logged)
-        points = res.cloud.points
-        keep, robot = _select(res.labels, also.ravel(), also is not self._empty, lab.KEPT,
-                              lab.ROBOT_MIN, lab.ROBOT_MAX)
-        flat = points.reshape(-1, 3)
-        gone = voxel_downsample(flat[robot], self.voxel) if with_removed else None
-        return FrameCloud(voxel_downsample(flat[keep], self.voxel), len(keep), len(robot),
-                          gone)
+            obs = self.filter.obstacles(depth_mm, camera, T_bd, q_replayed, with_removed)
+        keep, n_robot = obs.points, obs.n_robot
+        robot = obs.robot_points
+        same = q_logged is not None and np.array_equal(q_logged, q_replayed)
+        if self.remove_at == "both" and q_logged is not None and not same and len(keep):
+            # the logged robot removed from the obstacle points the replayed one left
+            hit = self.filter.robot_points(keep, camera, T_bd, q_logged)
+            if hit.any():
+                n_robot += int(hit.sum())
+                if robot is not None and obs.robot_index is not None:
+                    index = np.concatenate((obs.robot_index, obs.index[hit]))
+                    robot = np.concatenate((robot, keep[hit]))[np.argsort(index, kind="stable")]
+                keep = keep[~hit]
+        gone = voxel_downsample(robot, self.voxel) if robot is not None else None
+        return FrameCloud(voxel_downsample(keep, self.voxel), len(keep), n_robot, gone)

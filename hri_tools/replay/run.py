@@ -213,7 +213,7 @@ def replay_log(path: str | Path, config: Config | None = None,
         plant.reset(q0, qd0, start_ns / 1e9)
         loop = ClosedLoop(ctl, perception, idx, plant.dt)
         frames = log_frames(reader, model, ext, start_ns=start_ns, end_ns=end_ns + 1,
-                            tolerance_ns=tol_ns)
+                            tolerance_ns=tol_ns, trajectory=traj)
         pending = next(frames, None)
         skipped: list[tuple[float, str]] = []
         qs: list[Array] = []

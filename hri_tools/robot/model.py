@@ -120,14 +120,23 @@ class RobotModel:
         return np.array([float(values[n]) for n in self.joint_names])
 
     # ------------------------------------------------------------------ tree FK
-    def link_poses(self, q: ArrayLike) -> dict[str, Array]:
-        """Pose (4×4, root frame) of every link, (2.9)-(2.11) over the tree."""
+    @property
+    def tree_links(self) -> tuple[str, ...]:
+        """The links in the order of :meth:`link_pose_array`."""
+        return self._tree_links
+
+    def link_pose_array(self, q: ArrayLike) -> Array:
+        """Pose (4×4, root frame) of every link of :attr:`tree_links`, (L, 4, 4),
+        (2.9)-(2.11) over the tree."""
         q = np.ascontiguousarray(self.check_q(q))
         try:
-            arr = kernels.tree_poses(*self._tree, q, len(self._tree_links))
+            return kernels.tree_poses(*self._tree, q, len(self._tree_links))
         except ValueError:
             raise RobotError(f"robot {self.name}: joint values must be finite") from None
-        return dict(zip(self._tree_links, arr, strict=True))
+
+    def link_poses(self, q: ArrayLike) -> dict[str, Array]:
+        """Pose (4×4, root frame) of every link, (2.9)-(2.11) over the tree."""
+        return dict(zip(self._tree_links, self.link_pose_array(q), strict=True))
 
     def segments(self, q: ArrayLike, table: Mapping[str, Segment] | None = None,
                  poses: Mapping[str, Array] | None = None) -> Segments:

@@ -65,6 +65,17 @@ def depth_scale(depth: np.ndarray, where: str = "depth") -> float:
                        f"got dtype {depth.dtype}")
 
 
+_EYE = np.eye(3)
+_ORTHO_TOL = 1e-6 + 1e-5 * _EYE
+
+
+def _det3(R: Array) -> float:
+    """det R of a 3×3 matrix (triple product)."""
+    return float(R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+                 - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+                 + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+
+
 def check_inputs(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
                  where: str = "depth") -> tuple[np.ndarray, Array]:
     """Validate a depth image against its camera and a 4×4 extrinsic transform."""
@@ -79,7 +90,8 @@ def check_inputs(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise SensingError(f"{where}: extrinsics T_bd must be a finite 4×4 matrix")
     R = T[:3, :3]
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+    # |R Rᵀ − I| within np.allclose's tolerance (atol 1e-6, rtol 1e-5), and det R > 0
+    if not bool((np.abs(R @ R.T - _EYE) <= _ORTHO_TOL).all()) or _det3(R) < 0:
         raise SensingError(f"{where}: extrinsics T_bd rotation is not orthonormal")
     return np.ascontiguousarray(d), T
 

@@ -144,6 +144,29 @@ def _advance(q: np.ndarray, qd: np.ndarray, u: np.ndarray, lower: np.ndarray,
         hit[i] = h
 
 
+@njit(cache=True)
+def _step_chain(u_chain: np.ndarray, idx: np.ndarray, q: np.ndarray, qd: np.ndarray,
+                lower: np.ndarray, upper: np.ndarray, vmax: np.ndarray, dt: float,
+                alpha: float, kinematic: bool, u_cmd: np.ndarray, cut: np.ndarray,
+                hit: np.ndarray) -> tuple[float, bool, bool]:
+    """A chain's command (other joints 0) through :func:`_limit` and :func:`_advance`,
+    in place on (q, qd); returns (s, whether every command is finite, whether a joint
+    was cut or stopped)."""
+    full = np.zeros(q.shape[0])
+    finite = True
+    for i in range(idx.shape[0]):
+        full[idx[i]] = u_chain[i]
+        finite = finite and np.isfinite(u_chain[i])
+    if not finite:
+        return 1.0, False, False
+    scale = _limit(full, q, qd, lower, upper, vmax, dt, alpha, u_cmd, cut)
+    _advance(q, qd, u_cmd, lower, upper, vmax, dt, alpha, kinematic, hit)
+    either = False
+    for i in range(q.shape[0]):
+        either = either or cut[i] or hit[i]
+    return scale, True, either
+
+
 class Plant:
     """The stand-in robot in a pybullet DIRECT server (fixed base, gravity on).
 
@@ -338,6 +361,8 @@ class Plant:
         n = m.n
         u_cmd = np.empty(n)
         cut = np.empty(n, dtype=np.bool_)
+        if self._lazy and isinstance(u, tuple):  # the closed loop's case, compiled
+            return self._step_chain(u, u_cmd, cut)
         scale = _limit(self.full_command(u), self._q, self._qdot, self._lower, self._upper,
                        self._vmax, self.dt, self.alpha, u_cmd, cut)
         if self._lazy:
@@ -367,6 +392,31 @@ class Plant:
         either = cut | hit
         stopped = (tuple(m.joint_names[i] for i in np.flatnonzero(either)) if either.any()
                    else ())
+        return StepInfo(u_cmd, scale, stopped)
+
+    def _step_chain(self, u: tuple[str, ArrayLike], u_cmd: Array, cut: NDArray[np.bool_]
+                    ) -> StepInfo:
+        """:meth:`step` for ``(chain, u_chain)`` with the closed-form inner loop."""
+        chain, uc = u
+        idx = self._chain_idx.get(chain)
+        if idx is None:
+            idx = self._chain_idx[chain] = self.model.chain_indices(chain)
+        uc = np.ascontiguousarray(uc, dtype=float).reshape(-1)
+        if uc.shape[0] != idx.shape[0]:
+            raise CommandError(f"command for chain {chain}: expected {idx.shape[0]} values, "
+                               f"got {uc.shape[0]}")
+        q, qd = self._q.copy(), self._qdot.copy()
+        hit = np.empty(q.shape[0], dtype=np.bool_)
+        scale, finite, either = _step_chain(uc, idx, q, qd, self._lower, self._upper,
+                                            self._vmax, self.dt, self.alpha,
+                                            self.mode == "kinematic", u_cmd, cut, hit)
+        if not finite:
+            raise CommandError("command: joint velocities must be finite")
+        self._q, self._qdot = q, qd
+        self._dirty = True
+        self.steps += 1
+        stopped = (tuple(self.model.joint_names[i] for i in np.flatnonzero(cut | hit))
+                   if either else ())
         return StepInfo(u_cmd, scale, stopped)
 
     # ------------------------------------------------------------------ distances

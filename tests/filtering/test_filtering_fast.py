@@ -58,7 +58,8 @@ def test_fast_equals_reference_random_scenes(robot, camera_pose, seed: int) -> N
     for method in METHODS:
         kwargs = dict(lam=int(rng.integers(1, 8)), padding=float(rng.uniform(0, 0.05)),
                       reach_margin=[0.6, None, float(rng.uniform(0.0, 0.9))][seed % 3],
-                      workspace=bool(seed % 4 != 1), cylinder_caps=bool(seed % 2))
+                      workspace=bool(seed % 4 != 1), cylinder_caps=bool(seed % 2),
+                      min_height=[0.0, 0.05, float(rng.uniform(0.0, 0.8))][seed % 3])
         f = RobotFilter(robot, method, **kwargs)
         fast = f(depth, cam, T, q)
         ref = f(depth, cam, T, q, reference=True)
@@ -122,3 +123,33 @@ def test_zero_length_segment_is_handled(robot, camera_pose) -> None:
         assert segs.lengths[-1] == 0.0
         np.testing.assert_array_equal(f(depth, cam, T, q).labels,
                                       f(depth, cam, T, q, reference=True).labels)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_robot_points_equal_brute_force(robot, camera_pose, method: str) -> None:
+    _rng, cam, T, q, depth = _setups(7, robot, camera_pose)
+    f = RobotFilter(robot, method, lam=4, padding=0.01, cylinder_caps=True)
+    cloud = depth_to_cloud(depth, cam, T)
+    pts = cloud.points[cloud.valid]
+    shapes = f.shapes(q)
+    brute = np.zeros(len(pts), dtype=bool)
+    for s in range(shapes.n_shapes):
+        brute |= shapes.contains(pts, s)
+    got = f.robot_points(pts, cam, T, q)
+    np.testing.assert_array_equal(got, brute)
+    assert 0 < got.sum() < len(pts)
+
+
+def test_segment_plan_equals_padded_segments(robot) -> None:
+    from hri_tools.filtering.segments import SegmentPlan, padded_segments
+
+    rng = np.random.default_rng(5)
+    per_link = {"arm_left_link_4_u": 0.02}
+    plan = SegmentPlan(robot, 0.01, per_link)
+    for _ in range(5):
+        q = rng.uniform(robot.lower, robot.upper)
+        a, b = plan.at(q), padded_segments(robot, q, 0.01, per_link)
+        assert (a.names, a.links) == (b.names, b.links)
+        np.testing.assert_array_equal(a.codes, b.codes)
+        np.testing.assert_array_equal(a.ends, b.ends)
+        np.testing.assert_array_equal(a.radii, b.radii)

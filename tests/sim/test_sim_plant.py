@@ -171,3 +171,25 @@ def test_bad_commands_are_one_line_errors(q0):
     with pytest.raises(CommandError, match="gain"):
         Plant("inner_loop", dt=0.01, gain=250.0)
     plant.close()
+
+
+@pytest.mark.parametrize("mode", ["inner_loop", "kinematic"])
+def test_chain_command_equals_the_full_vector(robot, mode, rng):
+    a, b = Plant(mode, dynamics="analytic"), Plant(mode, dynamics="analytic")
+    idx = robot.chain_indices("arm_left")
+    q = rng.uniform(0.8 * robot.lower, 0.8 * robot.upper)
+    a.reset(q)
+    b.reset(q)
+    for _ in range(300):
+        uc = rng.uniform(-2, 2, len(idx)) * robot.velocity[idx]  # cut and scaled at times
+        full = np.zeros(15)
+        full[idx] = uc
+        ia, ib = a.step(("arm_left", uc)), b.step(full)
+        np.testing.assert_array_equal(a.q(), b.q())
+        np.testing.assert_array_equal(a.qdot(), b.qdot())
+        np.testing.assert_array_equal(ia.u, ib.u)
+        assert (ia.scale, ia.stopped) == (ib.scale, ib.stopped)
+    with pytest.raises(CommandError, match="finite"):
+        a.step(("arm_left", np.full(len(idx), np.inf)))
+    a.close()
+    b.close()

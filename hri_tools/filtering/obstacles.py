@@ -1,0 +1,89 @@
+"""Obstacle points straight from a depth frame, in one compiled pass.
+
+What the controller needs of a frame is the list of obstacle points (the pixels a
+:class:`~hri_tools.filtering.pipeline.RobotFilter` labels ``KEPT``) and how many
+pixels were robot; not the organised cloud and label image that ``hri filter``
+reports. :func:`obstacle_points` gets exactly those points (same values, same pixel
+order) without building either: the kernel of the label image
+(:func:`kernels.tiles`) back-projects each square tile of the depth image ((4.5),
+(4.12): the arithmetic of :func:`sensing.cloud.depth_to_cloud`) and puts its valid
+points through the same decisions, writing out the kept ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hri_tools.filtering import fast
+from hri_tools.filtering import kernels as kern
+from hri_tools.geometry.camera import PinholeCamera
+from hri_tools.sensing.cloud import check_inputs, depth_scale
+from hri_tools.sensing.parallel import kernel_threads
+
+if TYPE_CHECKING:
+    from hri_tools.filtering.pipeline import RobotFilter
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ObstaclePoints:
+    """Kept points (N, 3, base frame) and their flat pixel indices, in pixel order;
+    the number of robot pixels and, on request, their points and indices."""
+
+    points: Array
+    index: NDArray[np.int64]
+    n_robot: int
+    robot_points: Array | None = None
+    robot_index: NDArray[np.int64] | None = None
+
+
+def _pixel_order(points: Array, index: NDArray[np.int64]) -> tuple[Array, NDArray[np.int64]]:
+    order = np.argsort(index, kind="stable")
+    return np.ascontiguousarray(points[order]), index[order]
+
+
+def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
+                    T_bd: ArrayLike, q: ArrayLike, with_robot: bool = False) -> ObstaclePoints:
+    """The kept points of ``filt`` on one frame at ``q``, equal to
+    ``filt(depth, camera, T_bd, q).kept_points()`` (module doc); one thread."""
+    d, T = check_inputs(depth, camera, T_bd)
+    shapes = filt.shapes(q)
+    enlarged = shapes.enlarged(filt.reach_margin) if filt.reach_margin is not None else None
+    ws = filt.workspace if enlarged is not None else None
+    wc = np.zeros(3) if ws is None else np.asarray(ws.centre, dtype=float)
+    wr2 = np.inf if ws is None else ws.radius * ws.radius
+    r = fast.packed(shapes, camera, T, filt.min_range, filt.max_range, wc)
+    c = fast.packed(enlarged, camera, T, filt.min_range, filt.max_range, wc) \
+        if enlarged is not None else r
+    ball_first = enlarged is not None and r.reach < np.sqrt(wr2) - fast.BALL_SLACK
+    floor = filt.min_height if filt.min_height > 0.0 else -np.inf
+    h, w = d.shape
+    n_px = h * w
+    kept_pts, kept_idx = np.empty((n_px, 3)), np.empty(n_px, dtype=np.int64)
+    rob_pts = np.empty((n_px if with_robot else 0, 3))
+    rob_idx = np.empty(n_px if with_robot else 0, dtype=np.int64)
+    counts = np.zeros(((h + fast.TILE - 1) // fast.TILE, 2), dtype=np.int64)
+    xcol = (np.arange(w) - float(camera.cx)) / float(camera.fx)
+    codes = np.ascontiguousarray(shapes.codes, dtype=np.uint16)
+    with kernel_threads(filt.threads):
+        kern.tiles(True, d, depth_scale(d), xcol, float(camera.fy), float(camera.cy),
+                   np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]),
+                   float(filt.min_range), float(filt.max_range), fast._NO_CLOUD,
+                   fast._NO_LABELS, fast._NO_STATUS, False, 0, 0, codes, r.method, r.scale,
+                   r.offset, r.per, True, r.windows, r.boxes, r.axis, r.rows,
+                   enlarged is not None, c.windows, c.boxes, c.axis, c.rows, wc, wr2,
+                   ball_first, floor, fast.TILE, with_robot, kept_pts, kept_idx, rob_pts,
+                   rob_idx, counts)
+    band = fast.TILE * w
+    kept = np.concatenate([np.arange(b * band, b * band + k) for b, k in enumerate(counts[:, 0])])
+    pts, idx = _pixel_order(kept_pts[kept], kept_idx[kept])
+    n_robot = int(counts[:, 1].sum())
+    if not with_robot:
+        return ObstaclePoints(pts, idx, n_robot)
+    rows = np.concatenate([np.arange(b * band, b * band + k) for b, k in enumerate(counts[:, 1])])
+    return ObstaclePoints(pts, idx, n_robot, *_pixel_order(rob_pts[rows], rob_idx[rows]))

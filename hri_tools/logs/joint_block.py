@@ -1,0 +1,78 @@
+"""Every JointState of a topic decoded at once, when the messages share one layout.
+
+A robot driver publishes the same names, in the same order, with the same frame
+id, at every sample: then every message has the same length and the same bytes
+everywhere except the stamp and the numbers. :func:`decode_block` checks exactly
+that (byte for byte, against the first message) and reads stamps, positions and
+velocities as strided views of all the messages stacked; it returns None when
+the messages differ in any other byte, and the caller decodes them one by one
+(:func:`cdr_decode.joint_state`), which gives the same values.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hri_tools.logs.cdr_decode import Cursor, joint_state
+
+_HEADER = 4  # CDR encapsulation header
+
+
+@dataclass(frozen=True)
+class JointBlock:
+    """Stamps (N,) ns, names, positions (N, n) and velocities (N, n) or None."""
+
+    stamps_ns: np.ndarray
+    names: tuple[str, ...]
+    position: np.ndarray
+    velocity: np.ndarray | None
+
+
+def _layout(first: bytes) -> tuple[tuple[str, ...], list[tuple[int, int]]]:
+    """Names and the (offset, count) of the position, velocity and effort doubles."""
+    msg = joint_state(first)  # raises CdrError on a bad first message
+    c = Cursor(first)
+    c.header()
+    c.align(4)
+    for _ in range(c.u32()):
+        c.string()
+    seqs = []
+    for _ in range(3):
+        n = c.u32()
+        if n:
+            c.align(8)
+        seqs.append((_HEADER + c.pos, n))
+        c.pos += 8 * n
+    return msg.names, seqs
+
+
+def decode_block(datas: Sequence[bytes]) -> JointBlock | None:
+    """All messages at once (module doc), or None when their layouts differ."""
+    if not datas:
+        return None
+    size = len(datas[0])
+    if any(len(d) != size for d in datas):
+        return None
+    names, seqs = _layout(datas[0])
+    n = len(names)
+    if len(set(names)) != n or seqs[0][1] != n:
+        return None
+    raw = np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), size)
+    varying = sorted([(_HEADER, _HEADER + 8)] + [(o, o + 8 * k) for o, k in seqs if k])
+    start = 0
+    for a, b in [*varying, (size, size)]:  # the fixed byte ranges between them
+        if a > start and not bool((raw[:, start:a] == raw[0, start:a]).all()):
+            return None
+        start = max(start, b)
+    sec = raw[:, _HEADER:_HEADER + 4].copy().view("<i4").ravel().astype(np.int64)
+    nsec = raw[:, _HEADER + 4:_HEADER + 8].copy().view("<u4").ravel().astype(np.int64)
+
+    def doubles(off: int, count: int) -> np.ndarray:
+        return raw[:, off:off + 8 * count].copy().view("<f8").astype(float).reshape(-1, count)
+
+    pos = doubles(*seqs[0])
+    vel = doubles(*seqs[1]) if seqs[1][1] == n else None
+    return JointBlock(sec * 1_000_000_000 + nsec, names, pos, vel)

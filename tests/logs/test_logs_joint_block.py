@@ -1,0 +1,93 @@
+"""Joint states decoded as one block agree with the message-by-message decode."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hri_tools.logs import LogReader, LogWriter
+from hri_tools.logs.errors import LogTopicError
+from hri_tools.logs.interpolate import JointStream
+from hri_tools.logs.joint_block import decode_block
+from hri_tools.robot import joint_names
+
+FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
+NAMES = joint_names()
+
+
+def one_by_one(r: LogReader) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray | None]:
+    """The reference: every message through cdr_decode.joint_state and JointStream."""
+    stream = JointStream("/joint_states")
+    for _, msg in r._decoded_js("/joint_states", {}):
+        stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
+    vel = None if stream.velocities is None else np.array(stream.velocities)
+    return (stream.names or (), np.array(stream.stamps), np.array(stream.positions), vel)
+
+
+def raw(r: LogReader) -> list[bytes]:
+    return [bytes(m.data) for _, m in r.messages(["/joint_states"])]
+
+
+@pytest.mark.parametrize("name", ["exp1_closed_loop.mcap", "operator_approach.mcap"])
+def test_block_equals_message_by_message_on_fixtures(name: str) -> None:
+    with LogReader(FIXTURES / name) as r:
+        assert decode_block(raw(r)) is not None  # the block path is the one taken
+        traj = r.joint_states()
+        names, stamps, pos, vel = one_by_one(r)
+    assert traj.names == names
+    np.testing.assert_array_equal(traj.stamps_ns, stamps)
+    np.testing.assert_array_equal(traj.position, pos)
+    assert vel is not None and traj.velocity is not None
+    np.testing.assert_array_equal(traj.velocity, vel)
+
+
+def write(path: Path, rows: list[tuple[int, list[str], np.ndarray, np.ndarray | None]]) -> None:
+    with LogWriter(path, {}) as w:
+        for k, (t, names, q, qd) in enumerate(rows):
+            w.write_joint_state(t, names, q, qd, log_time_ns=k)
+
+
+def test_names_in_another_order_fall_back_to_the_same_values(tmp_path: Path) -> None:
+    perm = list(reversed(NAMES))
+    q = np.arange(15.0)
+    rows = [(0, NAMES, q, q + 1), (10, perm, q[::-1] + 0.5, q[::-1] + 1.5), (20, NAMES, q, q)]
+    write(tmp_path / "a.mcap", rows)
+    with LogReader(tmp_path / "a.mcap") as r:
+        assert decode_block(raw(r)) is None
+        traj = r.joint_states()
+    np.testing.assert_array_equal(traj.position[1], q + 0.5)  # back in the first order
+    np.testing.assert_array_equal(traj.velocity[1], q + 1.5)  # type: ignore[index]
+
+
+def test_no_velocity_gives_none_and_stamps_are_exact(tmp_path: Path) -> None:
+    rows = [(t, NAMES, np.full(15, t * 1e-3), None) for t in (5, 1_000_000_007, 3_000_000_000)]
+    write(tmp_path / "b.mcap", rows)
+    with LogReader(tmp_path / "b.mcap") as r:
+        block = decode_block(raw(r))
+        traj = r.joint_states()
+    assert block is not None and block.velocity is None and traj.velocity is None
+    assert traj.stamps_ns.tolist() == [5, 1_000_000_007, 3_000_000_000]
+    np.testing.assert_array_equal(traj.position[:, 0], [5e-3, 1_000_000.007, 3_000_000.0])
+
+
+def test_backwards_stamps_still_raise(tmp_path: Path) -> None:
+    q = np.zeros(15)
+    write(tmp_path / "c.mcap", [(20, NAMES, q, q), (10, NAMES, q, q)])
+    with LogReader(tmp_path / "c.mcap") as r, pytest.raises(LogTopicError, match="go backwards"):
+        r.joint_states()
+
+
+def test_frames_against_a_trajectory_match_the_one_pass_stream() -> None:
+    with LogReader(FIXTURES / "operator_approach.mcap") as r:
+        traj = r.joint_states()
+        a = list(r.frames(tolerance_ns=5_000_000))
+        b = list(r.frames(tolerance_ns=5_000_000, trajectory=traj))
+    assert len(a) == len(b) > 0
+    for fa, fb in zip(a, b, strict=True):
+        assert (fa.stamp_ns, fa.matched) == (fb.stamp_ns, fb.matched)
+        assert fa.joints is not None and fb.joints is not None
+        assert fa.joints.reason == fb.joints.reason
+        if fa.matched:
+            np.testing.assert_array_equal(fa.joints.position, fb.joints.position)
