@@ -135,11 +135,13 @@ def _bounds(ends, extent, T_db, fx, fy, cx, cy, width, height, zmin, zmax, eps, 
 
 
 def packed(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array, zmin: float = MIN_RANGE,
-           zmax: float = MAX_RANGE, centre: Array | None = None) -> Packed:
+           zmax: float = MAX_RANGE, centre: Array | None = None,
+           T_db: Array | None = None) -> Packed:
     """``shapes`` packed for :func:`kernels.classify` as seen by ``camera`` at ``T_bd``;
     a segment's window and box are those of its capsule (segment widened by the
     shapes' extent, :meth:`ShapeSet.extent`), which holds all its shapes.
-    ``reach``: how far from ``centre`` (default the origin) the shapes reach."""
+    ``reach``: how far from ``centre`` (default the origin) the shapes reach;
+    ``T_db``: ``T_bd`` inverted, when the caller has it."""
     method, scale, offset, per, rows = _rows(shapes)
     ends = np.ascontiguousarray(shapes.seg_ends, dtype=float)
     k = ends.shape[0]
@@ -147,7 +149,8 @@ def packed(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array, zmin: float = M
     box = np.empty((k, 2, 3))
     axis = np.empty((k, 10))
     c = np.zeros(3) if centre is None else np.asarray(centre, dtype=float)
-    reach = _bounds(ends, np.ascontiguousarray(shapes.extent(), dtype=float), invert(T_bd),
+    T_db = invert(T_bd) if T_db is None else T_db
+    reach = _bounds(ends, np.ascontiguousarray(shapes.extent(), dtype=float), T_db,
                     float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
                     int(camera.width), int(camera.height), float(zmin), float(zmax), EPS, c,
                     win, box, axis)
@@ -174,8 +177,9 @@ def classify(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet | None,
         wc, wr2 = np.zeros(3), np.inf
     else:
         wc, wr2 = np.asarray(workspace.centre, dtype=float), workspace.radius * workspace.radius
-    r = packed(shapes, camera, T_bd, zmin, zmax, wc) if shapes is not None else None
-    c = packed(enlarged, camera, T_bd, zmin, zmax, wc) if enlarged is not None else None
+    T_db = invert(T_bd)
+    r = packed(shapes, camera, T_bd, zmin, zmax, wc, T_db) if shapes is not None else None
+    c = packed(enlarged, camera, T_bd, zmin, zmax, wc, T_db) if enlarged is not None else None
     some = r if r is not None else c
     assert some is not None
     r = r if r is not None else some

@@ -16,11 +16,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.filtering import fast
 from hri_tools.filtering import kernels as kern
 from hri_tools.geometry.camera import PinholeCamera
+from hri_tools.geometry.transforms import invert
 from hri_tools.sensing.cloud import check_inputs, depth_scale
 from hri_tools.sensing.parallel import kernel_threads
 
@@ -42,9 +44,30 @@ class ObstaclePoints:
     robot_index: NDArray[np.int64] | None = None
 
 
-def _pixel_order(points: Array, index: NDArray[np.int64]) -> tuple[Array, NDArray[np.int64]]:
-    order = np.argsort(index, kind="stable")
-    return np.ascontiguousarray(points[order]), index[order]
+@njit(cache=True)
+def _gather(pts: Array, idx: NDArray[np.int64], counts: NDArray[np.int64], col: int,
+            band: int) -> tuple[Array, NDArray[np.int64]]:
+    """The points the kernel wrote per band (``counts[:, col]`` at ``b × band``), in
+    pixel order."""
+    n = 0
+    for b in range(counts.shape[0]):
+        n += counts[b, col]
+    out_idx = np.empty(n, dtype=np.int64)
+    src = np.empty(n, dtype=np.int64)
+    m = 0
+    for b in range(counts.shape[0]):
+        for i in range(counts[b, col]):
+            src[m] = b * band + i
+            out_idx[m] = idx[b * band + i]
+            m += 1
+    order = np.argsort(out_idx, kind="mergesort")
+    out = np.empty((n, 3))
+    for m in range(n):
+        s = src[order[m]]
+        out[m, 0] = pts[s, 0]
+        out[m, 1] = pts[s, 1]
+        out[m, 2] = pts[s, 2]
+    return out, out_idx[order]
 
 
 def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
@@ -57,8 +80,9 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     ws = filt.workspace if enlarged is not None else None
     wc = np.zeros(3) if ws is None else np.asarray(ws.centre, dtype=float)
     wr2 = np.inf if ws is None else ws.radius * ws.radius
-    r = fast.packed(shapes, camera, T, filt.min_range, filt.max_range, wc)
-    c = fast.packed(enlarged, camera, T, filt.min_range, filt.max_range, wc) \
+    T_db = invert(T)
+    r = fast.packed(shapes, camera, T, filt.min_range, filt.max_range, wc, T_db)
+    c = fast.packed(enlarged, camera, T, filt.min_range, filt.max_range, wc, T_db) \
         if enlarged is not None else r
     ball_first = enlarged is not None and r.reach < np.sqrt(wr2) - fast.BALL_SLACK
     floor = filt.min_height if filt.min_height > 0.0 else -np.inf
@@ -80,10 +104,8 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
                    ball_first, floor, fast.TILE, with_robot, kept_pts, kept_idx, rob_pts,
                    rob_idx, counts)
     band = fast.TILE * w
-    kept = np.concatenate([np.arange(b * band, b * band + k) for b, k in enumerate(counts[:, 0])])
-    pts, idx = _pixel_order(kept_pts[kept], kept_idx[kept])
+    pts, idx = _gather(kept_pts, kept_idx, counts, 0, band)
     n_robot = int(counts[:, 1].sum())
     if not with_robot:
         return ObstaclePoints(pts, idx, n_robot)
-    rows = np.concatenate([np.arange(b * band, b * band + k) for b, k in enumerate(counts[:, 1])])
-    return ObstaclePoints(pts, idx, n_robot, *_pixel_order(rob_pts[rows], rob_idx[rows]))
+    return ObstaclePoints(pts, idx, n_robot, *_gather(rob_pts, rob_idx, counts, 1, band))

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hri_tools.logs import schemas as sch
+from hri_tools.logs.cdr_decode import CdrError
 from hri_tools.logs.images import depth_array
 from hri_tools.logs.interpolate import (
     DEFAULT_TOLERANCE_NS,
@@ -25,11 +26,16 @@ from hri_tools.logs.interpolate import (
     JointStream,
     JointTrajectory,
 )
+from hri_tools.logs.joint_block import decode_block
 
 if TYPE_CHECKING:
     from hri_tools.logs.reader import LogReader
 
 MAX_PENDING = 256
+#: joint messages are decoded in batches of this many, or sooner when this many
+#: frames wait for them
+BATCH = 256
+BATCH_FRAMES = 8
 #: joint states are read this much (log time) beyond the requested range
 JOINT_MARGIN_NS = 1_000_000_000
 
@@ -88,10 +94,28 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
     stream = JointStream(joints_topic, tolerance_ns)
     names_cache: dict = {}
     pending: deque[tuple[int, int, str, np.ndarray]] = deque()
+    batch: list = []  # joint messages not decoded yet
     preloaded = False
     index = 0
     lo = None if start_ns is None else start_ns - JOINT_MARGIN_NS
     hi = None if end_ns is None else end_ns + JOINT_MARGIN_NS
+
+    def flush() -> None:
+        """Decode the batched joint messages into the stream, as a block when they
+        share one layout (:mod:`joint_block`), else one by one."""
+        if not batch:
+            return
+        try:
+            block = decode_block([bytes(m.data) for m in batch])
+        except CdrError:
+            block = None
+        if block is not None:
+            stream.add_block(block.stamps_ns, block.names, block.position, block.velocity)
+        else:
+            for m in batch:
+                msg = reader.decode(js, m, names_cache=names_cache)
+                stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
+        batch.clear()
 
     def emit() -> Iterator[DepthFrame]:
         nonlocal index
@@ -106,8 +130,10 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
         if info.channel_id == js.channel_id:
             if preloaded:
                 continue
-            msg = reader.decode(info, m, names_cache=names_cache)
-            stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
+            batch.append(m)
+            if len(batch) < BATCH and len(pending) < BATCH_FRAMES:
+                continue
+            flush()
         elif info.channel_id == depth.channel_id:
             if (start_ns is not None and m.log_time < start_ns) or \
                     (end_ns is not None and m.log_time >= end_ns):
@@ -115,9 +141,11 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
             msg = reader.decode(info, m)
             pending.append((msg.stamp_ns, m.log_time, msg.frame_id, depth_array(msg, topic)))
             if len(pending) > MAX_PENDING and not preloaded:
+                batch.clear()
                 stream = _preload(reader, joints_topic, tolerance_ns)
                 preloaded = True
         yield from emit()
+    flush()
     stream.finished = True
     yield from emit()
 

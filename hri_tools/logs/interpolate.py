@@ -163,6 +163,41 @@ class JointStream:
             else:
                 self.velocities = None  # some sample has no velocity: report none
 
+    def add_block(self, stamps_ns: np.ndarray, names: tuple[str, ...], position: np.ndarray,
+                  velocity: np.ndarray | None) -> None:
+        """Append many samples of one name list at once (:func:`joint_block.decode_block`);
+        the same checks as :meth:`add`."""
+        if len(stamps_ns) == 0:
+            return
+        if self.names is None:
+            self.names = names
+            self._order[names] = None
+        perm = self._order.get(names, False)
+        if perm is False:
+            self.add(int(stamps_ns[0]), names, position[0],
+                     velocity[0] if velocity is not None else np.zeros(0))
+            self.add_block(stamps_ns[1:], names, position[1:],
+                           None if velocity is None else velocity[1:])
+            return
+        if perm is not None:
+            position = position[:, perm]
+            velocity = None if velocity is None else velocity[:, perm]
+        stamps = stamps_ns.tolist()
+        prev = self.stamps[-1] if self.stamps else stamps[0]
+        back = np.flatnonzero(np.diff(np.r_[prev, stamps_ns]) < 0)
+        if len(back):
+            i = int(back[0])
+            before = prev if i == 0 else stamps[i - 1]
+            raise LogTopicError(f"{self.topic}: joint state stamps go backwards at {stamps[i]} "
+                                f"ns (after {before} ns); `hri doctor` lists them")
+        self.stamps.extend(stamps)
+        self.positions.extend(position)
+        if self.velocities is not None:
+            if velocity is None:
+                self.velocities = None
+            else:
+                self.velocities.extend(velocity)
+
     def ready(self, t_ns: int) -> bool:
         """True once the match at ``t_ns`` can no longer change."""
         return self.finished or (bool(self.stamps) and self.stamps[-1] >= t_ns)

@@ -261,18 +261,20 @@ class LogReader:
                                 f"({info_topic} missing)")
         return self.camera_info(info_topic)
 
-    def joint_states(self, topic: str = sch.JOINT_STATES_TOPIC) -> JointTrajectory:
-        """Every joint state of ``topic`` (stamps must not go backwards)."""
+    def joint_states(self, topic: str = sch.JOINT_STATES_TOPIC, start_ns: int | None = None,
+                     end_ns: int | None = None) -> JointTrajectory:
+        """Every joint state of ``topic`` (stamps must not go backwards), or those
+        logged in [start_ns, end_ns) (log time)."""
         from hri_tools.logs.interpolate import JointStream
 
         info = self.topic(topic, sch.JOINT_STATE)
         if info.message_encoding == sch.MESSAGE_ENCODING:
-            traj = self._joint_block(topic)
+            traj = self._joint_block(topic, start_ns, end_ns)
             if traj is not None:
                 return traj
         stream = JointStream(topic)
         cache: dict = {}
-        for _, msg in ((t, m) for t, m in self._decoded_js(topic, cache)):
+        for _, msg in self._decoded_js(topic, cache, start_ns, end_ns):
             stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
         n = len(stream.names or ())
         vel = None
@@ -281,7 +283,25 @@ class LogReader:
         return JointTrajectory(topic, stream.names or (), np.array(stream.stamps, dtype=np.int64),
                                np.array(stream.positions, dtype=float).reshape(-1, n), vel)
 
-    def _joint_block(self, topic: str, batch: int = 65536) -> JointTrajectory | None:
+    def last_stamp(self, topic: str = sch.JOINT_STATES_TOPIC) -> int | None:
+        """The header stamp of the last message (log time) of ``topic``, or None when
+        it has none; reads only the chunks around the end of the topic."""
+        info = self.topic(topic)
+        mine = [ci for ci in self.index.chunk_indexes
+                if not ci.message_index_offsets or info.channel_id in ci.message_index_offsets]
+        if not mine:
+            return None
+        tail = max(ci.message_end_time for ci in mine)
+        start = min(ci.message_start_time for ci in mine if ci.message_end_time >= tail)
+        last = None
+        for _, m in self.messages([topic], start_ns=start):
+            last = m
+        if last is None:
+            return None
+        return int(self.decode(info, last).stamp_ns)
+
+    def _joint_block(self, topic: str, start_ns: int | None = None, end_ns: int | None = None,
+                     batch: int = 65536) -> JointTrajectory | None:
         """:func:`joint_block.decode_block` over batches of messages; None (decode
         one by one) unless every batch has the first one's layout and the stamps
         never go backwards."""
@@ -289,7 +309,7 @@ class LogReader:
 
         blocks: list[JointBlock] = []
         datas: list[bytes] = []
-        it = self.messages([topic])
+        it = self.messages([topic], start_ns, end_ns)
         while True:
             datas.clear()
             for _, m in it:
@@ -318,9 +338,10 @@ class LogReader:
         return JointTrajectory(topic, blocks[0].names, stamps,
                                np.concatenate([b.position for b in blocks]), vel)
 
-    def _decoded_js(self, topic: str, cache: dict) -> Iterator[tuple[int, dec.JointStateMsg]]:
+    def _decoded_js(self, topic: str, cache: dict, start_ns: int | None = None,
+                    end_ns: int | None = None) -> Iterator[tuple[int, dec.JointStateMsg]]:
         info = self.topic(topic)
-        for _, m in self.messages([topic]):
+        for _, m in self.messages([topic], start_ns, end_ns):
             yield m.log_time, self.decode(info, m, names_cache=cache)
 
     def frames(self, topic: str = sch.DEPTH_TOPIC, **kwargs: Any) -> Iterator[DepthFrame]:

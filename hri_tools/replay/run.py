@@ -30,6 +30,8 @@ from hri_tools.errors import InputError
 from hri_tools.filtering.logrun import Extrinsics, log_extrinsics, log_frames
 from hri_tools.logs import DEFAULT_TOLERANCE_NS, LogReader, schemas
 from hri_tools.logs.errors import LogFormatError
+from hri_tools.logs.frames import JOINT_MARGIN_NS
+from hri_tools.logs.interpolate import JointMatch
 from hri_tools.replay import tasks
 from hri_tools.replay.loop import ClosedLoop, FrameLog
 from hri_tools.replay.perception import REMOVE_AT, Perception
@@ -143,6 +145,20 @@ def _plant(reader: LogReader, model: RobotModel, mode: str, dynamics: str, with_
     return None, plant
 
 
+def _start_state(reader: LogReader, topic: str, t_ns: int,
+                 tol_ns: int) -> tuple[JointMatch, tuple[str, ...]]:
+    """The joint state at ``t_ns`` and the order of its names, from the messages
+    logged within a second of it (the chunks there only); from the whole topic
+    when they do not bracket it."""
+    margin = tol_ns + JOINT_MARGIN_NS
+    near = reader.joint_states(topic, t_ns - margin, t_ns + margin)
+    match = near.at(t_ns, tol_ns)
+    if not match.matched:
+        near = reader.joint_states(topic)
+        match = near.at(t_ns, tol_ns)
+    return match, near.names
+
+
 def _json_list(text: str) -> list[str]:
     import json
 
@@ -178,23 +194,23 @@ def replay_log(path: str | Path, config: Config | None = None,
         idx = model.chain_indices(chain_name)
         ext = _extrinsics(reader, opt, tol_ns)
         camera = reader.image_camera(schemas.DEPTH_TOPIC).camera
-        traj = reader.joint_states()
-        order = np.array([traj.names.index(n) for n in model.joint_names]) \
-            if set(model.joint_names) <= set(traj.names) else None
-        if order is None:
-            missing = sorted(set(model.joint_names) - set(traj.names))
-            raise ReplayError(f"{path}: {schemas.JOINT_STATES_TOPIC} lacks joints "
-                              f"{', '.join(missing)}")
-        if len(traj.stamps_ns) == 0:
-            raise ReplayError(f"{path}: {schemas.JOINT_STATES_TOPIC} has no messages")
-        first_ns = int(traj.stamps_ns[0])
-        last_ns = int(traj.stamps_ns[-1])
+        js_topic = schemas.JOINT_STATES_TOPIC
+        first = next(iter(reader.decoded(js_topic)), None)
+        if first is None:
+            raise ReplayError(f"{path}: {js_topic} has no messages")
+        missing = sorted(set(model.joint_names) - set(first[1].names))
+        if missing:
+            raise ReplayError(f"{path}: {js_topic} lacks joints {', '.join(missing)}")
+        first_ns = int(first[1].stamp_ns)
+        last = reader.last_stamp(js_topic)
+        last_ns = first_ns if last is None else last
         start_ns = first_ns + (round(opt.start * 1e9) if opt.start else 0)
         end_ns = min(last_ns, first_ns + round(opt.end * 1e9)) if opt.end else last_ns
         if end_ns <= start_ns:
             raise ReplayError(f"{path}: empty time range [{start_ns / 1e9:g}, "
                               f"{end_ns / 1e9:g}] s")
-        js = traj.at(start_ns, tol_ns)
+        js, names = _start_state(reader, js_topic, start_ns, tol_ns)
+        order = np.array([names.index(n) for n in model.joint_names])
         if not js.matched or js.position is None:
             raise ReplayError(f"{path}: no joint state at the start ({start_ns / 1e9:g} s)")
         q0 = np.asarray(js.position, float)[order]
@@ -213,7 +229,7 @@ def replay_log(path: str | Path, config: Config | None = None,
         plant.reset(q0, qd0, start_ns / 1e9)
         loop = ClosedLoop(ctl, perception, idx, plant.dt)
         frames = log_frames(reader, model, ext, start_ns=start_ns, end_ns=end_ns + 1,
-                            tolerance_ns=tol_ns, trajectory=traj)
+                            tolerance_ns=tol_ns)
         pending = next(frames, None)
         skipped: list[tuple[float, str]] = []
         qs: list[Array] = []
@@ -256,7 +272,7 @@ def replay_log(path: str | Path, config: Config | None = None,
                 truth_robot.append(float(d.d.min()) if d.d.size else np.inf)
                 truth_chain.append(float(d.d[rows].min()) if rows else np.inf)
                 wall["ground_truth"] += clock() - c0
-            qs.append(q.copy())
+            qs.append(q)  # plant.q() is a copy
             c0 = clock()
             command = loop.command(plant.t, q)
             c1 = clock()

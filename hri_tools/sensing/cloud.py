@@ -65,15 +65,26 @@ def depth_scale(depth: np.ndarray, where: str = "depth") -> float:
                        f"got dtype {depth.dtype}")
 
 
-_EYE = np.eye(3)
-_ORTHO_TOL = 1e-6 + 1e-5 * _EYE
-
-
-def _det3(R: Array) -> float:
-    """det R of a 3×3 matrix (triple product)."""
-    return float(R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
-                 - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
-                 + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+@njit(cache=True)
+def _check_pose(T: Array) -> int:
+    """0 for a finite 4×4 with an orthonormal rotation (|R Rᵀ − I| within
+    np.allclose's tolerance: atol 1e-6, rtol 1e-5) and det R > 0; 1 if not finite;
+    2 if not a rotation."""
+    for i in range(4):
+        for j in range(4):
+            if not np.isfinite(T[i, j]):
+                return 1
+    for i in range(3):
+        for j in range(3):
+            d = T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1] + T[i, 2] * T[j, 2]
+            if i == j:
+                d -= 1.0
+            if not abs(d) <= 1e-6 + (1e-5 if i == j else 0.0):
+                return 2
+    det = (T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1])
+           - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
+           + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0]))
+    return 2 if det < 0 else 0
 
 
 def check_inputs(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
@@ -86,12 +97,13 @@ def check_inputs(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
         raise SensingError(f"{where}: image is {d.shape[1]}×{d.shape[0]} but the camera model "
                            f"is {camera.width}×{camera.height}")
     depth_scale(d, where)
-    T = np.asarray(T_bd, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+    T = np.ascontiguousarray(T_bd, dtype=float)
+    if T.shape != (4, 4):
         raise SensingError(f"{where}: extrinsics T_bd must be a finite 4×4 matrix")
-    R = T[:3, :3]
-    # |R Rᵀ − I| within np.allclose's tolerance (atol 1e-6, rtol 1e-5), and det R > 0
-    if not bool((np.abs(R @ R.T - _EYE) <= _ORTHO_TOL).all()) or _det3(R) < 0:
+    bad = _check_pose(T)
+    if bad == 1:
+        raise SensingError(f"{where}: extrinsics T_bd must be a finite 4×4 matrix")
+    if bad == 2:
         raise SensingError(f"{where}: extrinsics T_bd rotation is not orthonormal")
     return np.ascontiguousarray(d), T
 
