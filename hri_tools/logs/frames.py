@@ -11,14 +11,16 @@ are loaded in a separate pass instead.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hri_tools.logs import mcap_read as mr
 from hri_tools.logs import schemas as sch
 from hri_tools.logs.cdr_decode import CdrError
+from hri_tools.logs.chunk_scan import chunk_groups
 from hri_tools.logs.images import depth_array
 from hri_tools.logs.interpolate import (
     DEFAULT_TOLERANCE_NS,
@@ -26,7 +28,7 @@ from hri_tools.logs.interpolate import (
     JointStream,
     JointTrajectory,
 )
-from hri_tools.logs.joint_block import decode_block
+from hri_tools.logs.joint_block import decode_block, decode_rows
 
 if TYPE_CHECKING:
     from hri_tools.logs.reader import LogReader
@@ -91,63 +93,105 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
                              depth_array(msg, topic), joints)
         return
     js = reader.topic(joints_topic, sch.JOINT_STATE)
-    stream = JointStream(joints_topic, tolerance_ns)
-    names_cache: dict = {}
-    pending: deque[tuple[int, int, str, np.ndarray]] = deque()
-    batch: list = []  # joint messages not decoded yet
-    preloaded = False
-    index = 0
+    mt = _Matcher(reader, topic, joints_topic, tolerance_ns)
     lo = None if start_ns is None else start_ns - JOINT_MARGIN_NS
     hi = None if end_ns is None else end_ns + JOINT_MARGIN_NS
 
-    def flush() -> None:
-        """Decode the batched joint messages into the stream, as a block when they
-        share one layout (:mod:`joint_block`), else one by one."""
-        if not batch:
-            return
+    def in_range(log_time: int) -> bool:
+        return (start_ns is None or log_time >= start_ns) and \
+            (end_ns is None or log_time < end_ns)
+
+    try:
+        chunks = chunk_groups(reader, [depth.channel_id, js.channel_id], lo, hi)
+    except ValueError:  # chunks overlap in time: message by message, merged
+        chunks = None
+    if chunks is not None:
+        for buf, groups in chunks:
+            g = groups[js.channel_id]
+            if not mt.preloaded and len(g.log_time):
+                mt.add_joints(g.rows(buf), lambda g=g, buf=buf: [
+                    g.message(buf, i, js.channel_id) for i in range(len(g.log_time))])
+            g = groups[depth.channel_id]
+            for i in range(len(g.log_time)):
+                if in_range(int(g.log_time[i])):
+                    mt.add_frame(g.message(buf, i, depth.channel_id))
+            yield from mt.emit()
+    else:
+        batch: list[mr.RawMessage] = []  # joint messages not decoded yet
+        for info, m in reader.messages([topic, joints_topic], lo, hi):
+            if info.channel_id == js.channel_id:
+                if mt.preloaded:
+                    continue
+                batch.append(m)
+                if len(batch) < BATCH and len(mt.pending) < BATCH_FRAMES:
+                    continue
+                mt.add_joints(None, lambda b=batch: b)
+                batch = []
+            elif info.channel_id == depth.channel_id:
+                if not in_range(m.log_time):
+                    continue
+                mt.add_frame(m)
+            yield from mt.emit()
+        if not mt.preloaded:
+            mt.add_joints(None, lambda: batch)
+    mt.stream.finished = True
+    yield from mt.emit()
+
+
+class _Matcher:
+    """Frames waiting for the joint samples that bracket them (module doc)."""
+
+    def __init__(self, reader: LogReader, topic: str, joints_topic: str,
+                 tolerance_ns: int) -> None:
+        self.reader = reader
+        self.topic = topic
+        self.joints_topic = joints_topic
+        self.js = reader.topic(joints_topic, sch.JOINT_STATE)
+        self.depth = reader.topic(topic)
+        self.tolerance_ns = tolerance_ns
+        self.stream = JointStream(joints_topic, tolerance_ns)
+        self.names_cache: dict = {}
+        self.pending: deque[tuple[int, int, str, np.ndarray]] = deque()
+        self.preloaded = False
+        self.index = 0
+
+    def add_joints(self, rows: np.ndarray | None,
+                   messages: Callable[[], list[mr.RawMessage]]) -> None:
+        """Joint messages: decoded as one block when they share one layout
+        (:mod:`joint_block`; ``rows``: the messages as the rows of one array, when
+        they are all as long), else one by one (``messages()``)."""
         try:
-            block = decode_block([bytes(m.data) for m in batch])
+            block = decode_rows(rows) if rows is not None else \
+                decode_block([bytes(m.data) for m in messages()])
         except CdrError:
             block = None
         if block is not None:
-            stream.add_block(block.stamps_ns, block.names, block.position, block.velocity)
-        else:
-            for m in batch:
-                msg = reader.decode(js, m, names_cache=names_cache)
-                stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
-        batch.clear()
+            self.stream.add_block(block.stamps_ns, block.names, block.position,
+                                  block.velocity)
+            return
+        for m in messages():
+            msg = self.reader.decode(self.js, m, names_cache=self.names_cache)
+            self.stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
 
-    def emit() -> Iterator[DepthFrame]:
-        nonlocal index
-        while pending and stream.ready(pending[0][0]):
-            stamp, log_time, frame_id, arr = pending.popleft()
-            yield DepthFrame(index, stamp, log_time, frame_id, arr, stream.match(stamp))
-            index += 1
-            if not preloaded:
-                stream.prune(stamp)
+    def add_frame(self, m: mr.RawMessage) -> None:
+        """A depth message; loads the joint states in a pass of their own when frames
+        pile up (joint states logged far behind the images)."""
+        msg = self.reader.decode(self.depth, m)
+        self.pending.append((msg.stamp_ns, m.log_time, msg.frame_id,
+                             depth_array(msg, self.topic)))
+        if len(self.pending) > MAX_PENDING and not self.preloaded:
+            self.stream = _preload(self.reader, self.joints_topic, self.tolerance_ns)
+            self.preloaded = True
 
-    for info, m in reader.messages([topic, joints_topic], lo, hi):
-        if info.channel_id == js.channel_id:
-            if preloaded:
-                continue
-            batch.append(m)
-            if len(batch) < BATCH and len(pending) < BATCH_FRAMES:
-                continue
-            flush()
-        elif info.channel_id == depth.channel_id:
-            if (start_ns is not None and m.log_time < start_ns) or \
-                    (end_ns is not None and m.log_time >= end_ns):
-                continue
-            msg = reader.decode(info, m)
-            pending.append((msg.stamp_ns, m.log_time, msg.frame_id, depth_array(msg, topic)))
-            if len(pending) > MAX_PENDING and not preloaded:
-                batch.clear()
-                stream = _preload(reader, joints_topic, tolerance_ns)
-                preloaded = True
-        yield from emit()
-    flush()
-    stream.finished = True
-    yield from emit()
+    def emit(self) -> Iterator[DepthFrame]:
+        """The frames whose match can no longer change."""
+        while self.pending and self.stream.ready(self.pending[0][0]):
+            stamp, log_time, frame_id, arr = self.pending.popleft()
+            yield DepthFrame(self.index, stamp, log_time, frame_id, arr,
+                             self.stream.match(stamp))
+            self.index += 1
+            if not self.preloaded:
+                self.stream.prune(stamp)
 
 
 def _preload(reader: LogReader, topic: str, tolerance_ns: int) -> JointStream:

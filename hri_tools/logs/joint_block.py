@@ -56,11 +56,18 @@ def decode_block(datas: Sequence[bytes]) -> JointBlock | None:
     size = len(datas[0])
     if any(len(d) != size for d in datas):
         return None
-    names, seqs = _layout(datas[0])
+    return decode_rows(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), size))
+
+
+def decode_rows(raw: np.ndarray) -> JointBlock | None:
+    """:func:`decode_block` of messages given as the rows of one (N, L) uint8 array."""
+    if raw.shape[0] == 0:
+        return None
+    size = raw.shape[1]
+    names, seqs = _layout(raw[0].tobytes())
     n = len(names)
     if len(set(names)) != n or seqs[0][1] != n:
         return None
-    raw = np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), size)
     varying = sorted([(_HEADER, _HEADER + 8)] + [(o, o + 8 * k) for o, k in seqs if k])
     start = 0
     for a, b in [*varying, (size, size)]:  # the fixed byte ranges between them

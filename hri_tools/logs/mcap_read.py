@@ -285,11 +285,10 @@ def chunk_messages(records: bytes | memoryview, path: Path, offset: int,
     return out
 
 
-def iter_messages(f: BinaryIO, index: McapIndex, decoder: ChunkDecoder,
-                  channels: Iterable[int] | None = None, start_ns: int | None = None,
-                  end_ns: int | None = None) -> Iterator[RawMessage]:
-    """Messages in log-time order (ties in file order), start inclusive, end exclusive."""
-    wanted = None if channels is None else set(channels)
+def select_chunks(index: McapIndex, wanted: set[int] | None, start_ns: int | None,
+                  end_ns: int | None) -> tuple[list[ChunkIndex], bool]:
+    """The chunks that may hold messages of ``wanted`` channels in [start_ns, end_ns),
+    in time order, and whether any two of them overlap in time."""
     chunks = []
     for ci in index.chunk_indexes:
         if start_ns is not None and ci.message_end_time < start_ns:
@@ -303,6 +302,15 @@ def iter_messages(f: BinaryIO, index: McapIndex, decoder: ChunkDecoder,
     chunks.sort(key=lambda ci: (ci.message_start_time, ci.chunk_start_offset))
     overlapping = any(chunks[i].message_end_time > chunks[i + 1].message_start_time
                       for i in range(len(chunks) - 1))
+    return chunks, overlapping
+
+
+def iter_messages(f: BinaryIO, index: McapIndex, decoder: ChunkDecoder,
+                  channels: Iterable[int] | None = None, start_ns: int | None = None,
+                  end_ns: int | None = None) -> Iterator[RawMessage]:
+    """Messages in log-time order (ties in file order), start inclusive, end exclusive."""
+    wanted = None if channels is None else set(channels)
+    chunks, overlapping = select_chunks(index, wanted, start_ns, end_ns)
 
     def keep(m: RawMessage) -> bool:
         return (start_ns is None or m.log_time >= start_ns) and \

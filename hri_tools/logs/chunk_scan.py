@@ -1,0 +1,132 @@
+"""Every message of a decoded chunk located at once (compiled), grouped by channel.
+
+:func:`mcap_read.chunk_messages` builds one Python object per message; a topic at
+500 Hz makes that the cost of reading a log. :func:`scan` walks the chunk's records
+in one compiled pass and returns, per message, its channel, log time and where its
+bytes lie; :func:`group` splits those by channel in log-time order. The record
+layout is the one :func:`mcap_read.chunk_messages` reads (and checks the same way).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from hri_tools.logs import mcap_read as mr
+from hri_tools.logs.errors import LogFormatError
+
+MESSAGE = 0x05  # the MCAP Message opcode
+_HEADER = 22  # channel (2), sequence (4), log time (8), publish time (8)
+
+
+@njit(cache=True)
+def _u(buf: NDArray[np.uint8], pos: int, size: int) -> int:
+    """Little-endian unsigned integer of ``size`` bytes at ``pos``."""
+    v = 0
+    for i in range(size - 1, -1, -1):
+        v = (v << 8) | np.int64(buf[pos + i])
+    return v
+
+
+@njit(cache=True)
+def scan(buf: NDArray[np.uint8]) -> tuple[int, NDArray[np.int64], NDArray[np.int64],
+                                          NDArray[np.int64], NDArray[np.int64]]:
+    """(error, channel, log time, data start, data length) of every message record;
+    error is 0, or 1 + the offset of a record cut short."""
+    end = buf.shape[0]
+    cap = end // (9 + _HEADER) + 1
+    ch = np.empty(cap, dtype=np.int64)
+    lt = np.empty(cap, dtype=np.int64)
+    st = np.empty(cap, dtype=np.int64)
+    ln = np.empty(cap, dtype=np.int64)
+    n = 0
+    pos = 0
+    while pos < end:
+        if pos + 9 > end:
+            return pos + 1, ch[:n], lt[:n], st[:n], ln[:n]
+        opcode = buf[pos]
+        length = _u(buf, pos + 1, 8)
+        body = pos + 9
+        if length < 0 or body + length > end:
+            return pos + 1, ch[:n], lt[:n], st[:n], ln[:n]
+        pos = body + length
+        if opcode != MESSAGE:
+            continue
+        if length < _HEADER:
+            return body - 9 + 1, ch[:n], lt[:n], st[:n], ln[:n]
+        ch[n] = _u(buf, body, 2)
+        lt[n] = _u(buf, body + 6, 8)
+        st[n] = body + _HEADER
+        ln[n] = length - _HEADER
+        n += 1
+    return 0, ch[:n], lt[:n], st[:n], ln[:n]
+
+
+@dataclass(frozen=True)
+class Group:
+    """One channel's messages in a chunk, in log-time order: log times and the
+    (start, length) of each message's bytes in ``buf``."""
+
+    log_time: NDArray[np.int64]
+    start: NDArray[np.int64]
+    length: NDArray[np.int64]
+
+    def rows(self, buf: NDArray[np.uint8]) -> NDArray[np.uint8] | None:
+        """The messages as rows of one (N, L) array when they are all L bytes long."""
+        if len(self.length) == 0 or not bool((self.length == self.length[0]).all()):
+            return None
+        return buf[self.start[:, None] + np.arange(int(self.length[0]))]
+
+    def message(self, buf: NDArray[np.uint8], i: int, channel: int) -> mr.RawMessage:
+        """Message i as a :class:`mcap_read.RawMessage` (its bytes a view)."""
+        a = int(self.start[i])
+        return mr.RawMessage(channel, 0, int(self.log_time[i]), 0,
+                             memoryview(buf)[a:a + int(self.length[i])])
+
+
+def group(buf: NDArray[np.uint8], channels: Iterable[int], path: Path, offset: int,
+          start_ns: int | None = None, end_ns: int | None = None) -> dict[int, Group]:
+    """The messages of ``channels`` in a decoded chunk with log time in [start_ns,
+    end_ns), by channel."""
+    err, ch, lt, st, ln = scan(buf)
+    if err:
+        raise LogFormatError(f"{path}: chunk at offset {offset}: record cut short")
+    keep = np.ones(len(ch), dtype=bool)
+    if start_ns is not None:
+        keep &= lt >= start_ns
+    if end_ns is not None:
+        keep &= lt < end_ns
+    out = {}
+    for c in channels:
+        sel = np.flatnonzero(keep & (ch == c))
+        if len(sel) > 1 and not bool((np.diff(lt[sel]) >= 0).all()):
+            sel = sel[np.argsort(lt[sel], kind="stable")]
+        out[c] = Group(lt[sel], st[sel], ln[sel])
+    return out
+
+
+def chunk_groups(reader: object, channels: list[int], start_ns: int | None,
+                 end_ns: int | None) -> Iterator[tuple[NDArray[np.uint8], dict[int, Group]]]:
+    """(chunk bytes, groups) of the chunks holding ``channels``, in time order;
+    ValueError (now, not when iterated) if the chunks overlap in time (then read
+    message by message, merged)."""
+    chunks, overlapping = mr.select_chunks(reader.index, set(channels),  # type: ignore[attr-defined]
+                                           start_ns, end_ns)
+    if overlapping:
+        raise ValueError("overlapping chunks")
+    return _iter(reader, chunks, channels, start_ns, end_ns)
+
+
+def _iter(reader: object, chunks: list[mr.ChunkIndex], channels: list[int],
+          start_ns: int | None, end_ns: int | None
+          ) -> Iterator[tuple[NDArray[np.uint8], dict[int, Group]]]:
+    for ci in chunks:
+        records = mr.read_chunk(reader._f, ci, reader._decoder)  # type: ignore[attr-defined]
+        buf = np.frombuffer(records, dtype=np.uint8)
+        yield buf, group(buf, channels, reader.path,  # type: ignore[attr-defined]
+                         ci.chunk_start_offset, start_ns, end_ns)
