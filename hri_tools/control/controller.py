@@ -139,6 +139,9 @@ class Controller:
         self._limits = np.ascontiguousarray(np.vstack([ch.lower, ch.upper, self.v_limit]),
                                             dtype=float)
         self._off = self.layout.offsets
+        sl = self.layout.slices
+        self._s_p, self._s_quat = sl["p"], sl["quat"]
+        self._s_d_ee, self._s_u = sl["d_ee"], sl["u"]
         self._J6 = np.zeros((6, ch.n))
         # the cycle's state, updated in place by fused.act: the previous f_r (for
         # ḟ_r), the previous |∂H/∂θ| (for the switch of (3.11)), and whether each is
@@ -244,15 +247,14 @@ class Controller:
             return np.zeros(n), self._stopped_record(th, t, dt, self.stopped,
                                                      self.stop_message)
         # 3. task switch (§3.4) and the setpoint
-        sl = self.layout.slices
-        p = row[sl["p"]]
-        quat = row[sl["quat"]]
+        p = row[self._s_p]
+        quat = row[self._s_quat]
         if self._q_hold is None:
             self._q_hold = quat.copy()
         reference = self.reference
         regulating = False
         if reference.tracking and self.terms.task_switch:
-            regulating = self.switch.update(row[sl["d_ee"]], t)
+            regulating = self.switch.update(row[self._s_d_ee], t)
         sp = reference.setpoint(self.switch.tau, p, quat, t)
         if getattr(reference, "switched", False):
             status |= _WAYPOINT_REACHED
@@ -274,6 +276,7 @@ class Controller:
                        f"at t = {t:.6g} s: stopped")
             self._stop(Status.SINGULAR_STOP, message)
         elif outcome == fused.ACT_INVALID:
+            sl = self.layout.slices
             w_inv = 1.0 / row[sl["w_diag"]]
             v = np.concatenate((row[sl["v_p"]], row[sl["v_o"]]))[: self.m]
             bad = first_non_finite({"task velocity v": v, "link repulsion σ": row[sl["sigma"]],
@@ -284,7 +287,7 @@ class Controller:
             self._stop(Status.INVALID_VALUE, message)
         elif reference.tracking:
             self.switch.tick(dt)
-        u = row[sl["u"]].copy()
+        u = row[self._s_u].copy()
         return u, CycleRecord(row, self.layout, message)
 
 

@@ -70,6 +70,24 @@ def _gather(pts: Array, idx: NDArray[np.int64], counts: NDArray[np.int64], col: 
     return out, out_idx[order]
 
 
+def _buffers(filt: RobotFilter, h: int, w: int, with_robot: bool
+             ) -> tuple[Array, NDArray[np.int64], Array, NDArray[np.int64], NDArray[np.int64]]:
+    """The kernel's output buffers for an h × w image, kept on the filter (the results
+    are copied out of them, so a call never sees another's data)."""
+    n_px = h * w
+    n_rob = n_px if with_robot else 0
+    buf = filt.__dict__.get("_obstacle_buffers")
+    if buf is None or buf[0].shape[0] != n_px or buf[2].shape[0] < n_rob:
+        buf = (np.empty((n_px, 3)), np.empty(n_px, dtype=np.int64), np.empty((n_rob, 3)),
+               np.empty(n_rob, dtype=np.int64),
+               np.zeros(((h + fast.TILE - 1) // fast.TILE, 2), dtype=np.int64))
+        filt.__dict__["_obstacle_buffers"] = buf
+    if buf[4].shape[0] != (h + fast.TILE - 1) // fast.TILE:
+        buf = (*buf[:4], np.zeros(((h + fast.TILE - 1) // fast.TILE, 2), dtype=np.int64))
+        filt.__dict__["_obstacle_buffers"] = buf
+    return buf
+
+
 def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
                     T_bd: ArrayLike, q: ArrayLike, with_robot: bool = False) -> ObstaclePoints:
     """The kept points of ``filt`` on one frame at ``q``, equal to
@@ -87,11 +105,7 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     ball_first = enlarged is not None and r.reach < np.sqrt(wr2) - fast.BALL_SLACK
     floor = filt.min_height if filt.min_height > 0.0 else -np.inf
     h, w = d.shape
-    n_px = h * w
-    kept_pts, kept_idx = np.empty((n_px, 3)), np.empty(n_px, dtype=np.int64)
-    rob_pts = np.empty((n_px if with_robot else 0, 3))
-    rob_idx = np.empty(n_px if with_robot else 0, dtype=np.int64)
-    counts = np.zeros(((h + fast.TILE - 1) // fast.TILE, 2), dtype=np.int64)
+    kept_pts, kept_idx, rob_pts, rob_idx, counts = _buffers(filt, h, w, with_robot)
     xcol = (np.arange(w) - float(camera.cx)) / float(camera.fx)
     codes = np.ascontiguousarray(shapes.codes, dtype=np.uint16)
     with kernel_threads(filt.threads):

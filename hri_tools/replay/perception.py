@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hri_tools.config import Config
@@ -57,9 +58,48 @@ def voxel_downsample(points: Array, voxel: float) -> Array:
     import open3d as o3d
 
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=float)))
-    out = np.asarray(pc.voxel_down_sample(voxel).points)
-    order = np.lexsort((out[:, 2], out[:, 1], out[:, 0]))
-    return np.ascontiguousarray(out[order])
+    return _sorted_rows(np.asarray(pc.voxel_down_sample(voxel).points))
+
+
+@njit(cache=True)
+def _sorted_rows(a: Array) -> Array:
+    """The rows of ``a`` (N, 3) in lexicographic order (x, then y, then z): the order
+    of ``np.lexsort((z, y, x))``, by a stable merge sort."""
+    n = a.shape[0]
+    idx = np.arange(n)
+    tmp = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                p, q = idx[i], idx[j]
+                if (a[q, 0] < a[p, 0] or (a[q, 0] == a[p, 0] and (
+                        a[q, 1] < a[p, 1] or (a[q, 1] == a[p, 1] and a[q, 2] < a[p, 2])))):
+                    tmp[k] = q
+                    j += 1
+                else:
+                    tmp[k] = p
+                    i += 1
+                k += 1
+            while i < mid:
+                tmp[k] = idx[i]
+                i += 1
+                k += 1
+            while j < hi:
+                tmp[k] = idx[j]
+                j += 1
+                k += 1
+        idx, tmp = tmp, idx
+        width *= 2
+    out = np.empty((n, 3))
+    for r in range(n):
+        out[r, 0] = a[idx[r], 0]
+        out[r, 1] = a[idx[r], 1]
+        out[r, 2] = a[idx[r], 2]
+    return out
 
 
 class Perception:

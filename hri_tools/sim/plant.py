@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -47,11 +48,10 @@ MODES = ("inner_loop", "kinematic")
 DYNAMICS = ("pybullet", "analytic")
 
 
-@dataclass(frozen=True)
-class StepInfo:
+class StepInfo(NamedTuple):
     """What one plant step did: the command actually applied (after the limits),
     whether it was scaled to the velocity limits, and which joints were stopped at
-    a position limit."""
+    a position limit (a named tuple: made every period)."""
 
     u: Array
     scale: float

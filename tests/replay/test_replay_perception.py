@@ -39,3 +39,12 @@ def test_both_removes_either_robot(robot) -> None:
             np.testing.assert_array_equal(got.points, voxel_downsample(pts[~hit], per.voxel))
             checked += int(hit.sum())
     assert checked > 0  # the logged robot did remove some of the replayed one's points
+
+
+def test_sorted_rows_is_lexsort_order() -> None:
+    from hri_tools.replay.perception import _sorted_rows
+
+    rng = np.random.default_rng(0)
+    for n in (0, 1, 2, 7, 300):
+        a = rng.integers(0, 4, (n, 3)).astype(float) * 0.5  # many ties in x and y
+        np.testing.assert_array_equal(_sorted_rows(a), a[np.lexsort((a[:, 2], a[:, 1], a[:, 0]))])

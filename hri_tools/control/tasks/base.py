@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,11 +11,10 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class Setpoint:
+class Setpoint(NamedTuple):
     """Desired EE position p_d, velocity ṗ_d, orientation q_d (unit quaternion,
     scalar first; None = hold the orientation of the first cycle) and angular
-    velocity ω_d, all in the base frame."""
+    velocity ω_d, all in the base frame (a named tuple: made every cycle)."""
 
     p_d: Array
     pd_dot: Array
