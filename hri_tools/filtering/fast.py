@@ -1,5 +1,6 @@
 """The fast path: robot removal and reach crop on an organised cloud, testing only
-the pixels and segments that can matter (compiled kernel :func:`kernels.classify`).
+the pixels and segments that can matter (compiled kernels :func:`kernels.tiles` and,
+for the removal alone, :func:`kernels.remove_rows`).
 
 Gives exactly the label image of :func:`reference.label_reference` followed by
 :func:`reach.crop_floor` (the windows, boxes and capsules are conservative and the
@@ -30,20 +31,22 @@ from hri_tools.sensing.parallel import kernel_threads
 
 Array = NDArray[np.float64]
 TILE = 16  # px, side of the square tiles of the kernel
-#: the workspace test goes first when the robot's shapes stay this far (m) inside the
-#: ball: then no point outside it can be inside a shape, whatever the rounding
-BALL_SLACK = 1e-9
-# placeholders for the kernel inputs and outputs a call does not use
-_NO_DEPTH = np.zeros((0, 0), dtype=np.uint16)
-_NO_F64 = np.zeros(0)
-_NO_3 = np.zeros(3)
-_EYE3 = np.eye(3)
-_NO_PTS = np.zeros((0, 3))
-_NO_IDX = np.zeros(0, dtype=np.int64)
-_NO_COUNTS = np.zeros((0, 2), dtype=np.int64)
-_NO_LABELS = np.zeros((0, 0), dtype=np.uint16)
-_NO_STATUS = np.zeros((0, 0), dtype=np.uint8)
-_NO_CLOUD = np.zeros((0, 0, 3))
+#: points farther than R + this (m) from the workspace centre are dropped before the
+#: removal: every shape lies inside the ball of radius R, and 1 µm is far beyond any
+#: rounding, so none of them can be inside a shape (points just outside R still go
+#: through the removal first, as in the reference)
+BALL_SLACK = 1e-6
+#: placeholders for the kernel inputs and outputs a call does not use
+NO_DEPTH = np.zeros((0, 0), dtype=np.uint16)
+NO_F64 = np.zeros(0)
+NO_3 = np.zeros(3)
+EYE3 = np.eye(3)
+NO_PTS = np.zeros((0, 3))
+NO_IDX = np.zeros(0, dtype=np.int64)
+NO_COUNTS = np.zeros((0, 2), dtype=np.int64)
+NO_LABELS = np.zeros((0, 0), dtype=np.uint16)
+NO_STATUS = np.zeros((0, 0), dtype=np.uint8)
+NO_CLOUD = np.zeros((0, 0, 3))
 
 
 def shape_windows(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array,
@@ -137,7 +140,7 @@ def _bounds(ends, extent, T_db, fx, fy, cx, cy, width, height, zmin, zmax, eps, 
 def packed(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array, zmin: float = MIN_RANGE,
            zmax: float = MAX_RANGE, centre: Array | None = None,
            T_db: Array | None = None) -> Packed:
-    """``shapes`` packed for :func:`kernels.classify` as seen by ``camera`` at ``T_bd``;
+    """``shapes`` packed for :func:`kernels.tiles` as seen by ``camera`` at ``T_bd``;
     a segment's window and box are those of its capsule (segment widened by the
     shapes' extent, :meth:`ShapeSet.extent`), which holds all its shapes.
     ``reach``: how far from ``centre`` (default the origin) the shapes reach;
@@ -156,6 +159,18 @@ def packed(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array, zmin: float = M
                     win, box, axis)
     return Packed(method, scale, offset, per, np.ascontiguousarray(rows), win, box, axis,
                   float(reach))
+
+
+def ball_cull(removal: bool, reach: float, wr2: float) -> tuple[bool, float]:
+    """Whether points far outside the workspace ball may be dropped before the removal,
+    and the squared distance beyond which they are: with no removal, the ball itself;
+    else R + :data:`BALL_SLACK`, when the shapes (``reach``) stay inside the ball."""
+    if not removal:
+        return True, wr2
+    radius = float(np.sqrt(wr2))
+    if not reach <= radius + 1e-9:
+        return False, np.inf
+    return True, (radius + BALL_SLACK) ** 2
 
 
 def classify(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet | None,
@@ -187,23 +202,29 @@ def classify(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet | None,
     use = cloud.roi is not None and workspace is not None and \
         cloud.roi[1] == workspace.radius and np.array_equal(cloud.roi[0], wc)
     floor = float(min_height) if min_height > 0.0 else -np.inf
-    ball_first = enlarged is not None and (shapes is None or
-                                           r.reach < np.sqrt(wr2) - BALL_SLACK)
+    ball_first, cull2 = ball_cull(shapes is not None, r.reach, wr2) if enlarged is not None \
+        else (False, np.inf)
     codes = np.ascontiguousarray(ref.codes, dtype=np.uint16)
     with kernel_threads(threads):
-        kern.tiles(False, _NO_DEPTH, 1.0, _NO_F64, 1.0, 0.0, _EYE3, _NO_3, 0.0, 0.0,
+        kern.tiles(False, NO_DEPTH, 1.0, NO_F64, 1.0, 0.0, EYE3, NO_3, 0.0, 0.0,
                    cloud.points, labels, cloud.status, use, lab.KEPT, lab.OUT_OF_REACH, codes,
                    some.method, some.scale, some.offset, some.per, shapes is not None,
                    r.windows, r.boxes, r.axis, r.rows, enlarged is not None, c.windows,
-                   c.boxes, c.axis, c.rows, wc, wr2, ball_first, floor, TILE, False,
-                   _NO_PTS, _NO_IDX, _NO_PTS, _NO_IDX, _NO_COUNTS)
+                   c.boxes, c.axis, c.rows, wc, wr2, ball_first, cull2, floor, TILE, False,
+                   NO_PTS, NO_IDX, NO_PTS, NO_IDX, NO_COUNTS)
 
 
 def remove_robot(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet, camera: PinholeCamera,
                  T_bd: Array, zmin: float = MIN_RANGE, zmax: float = MAX_RANGE,
                  threads: int | None = None) -> None:
-    """Relabel, in place, the ``KEPT`` pixels inside a shape with the segment's code."""
-    classify(cloud, labels, shapes, None, None, camera, T_bd, zmin, zmax, 0.0, threads)
+    """Relabel, in place, the ``KEPT`` pixels inside a shape with the segment's code
+    (:func:`kernels.remove_rows`: each shape tests only the pixels of its window)."""
+    method, _, _, _, rows = _rows(shapes)
+    win = shape_windows(shapes, camera, T_bd, zmin, zmax)
+    codes = np.ascontiguousarray(shapes.codes[shapes.segment], dtype=np.uint16)
+    with kernel_threads(threads):
+        kern.remove_rows(cloud.points, labels, win, method, np.ascontiguousarray(rows), codes,
+                         lab.KEPT)
 
 
 def crop(cloud: Cloud, labels: lab.Labels, enlarged: ShapeSet, workspace: Workspace | None,

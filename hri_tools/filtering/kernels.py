@@ -15,6 +15,10 @@ Each candidate is then
 2. otherwise dropped (``outside``) when it is outside the workspace ball, outside
    every listed enlarged segment, or lower than the floor height.
 
+The removal alone (:func:`remove_rows`: ``fast.remove_robot``, which ``hri filter
+--compare`` times) goes by image rows instead: each row tests, shapes from the last to
+the first, the candidate pixels inside each shape's own window.
+
 Within a segment, after a capsule cull (every shape of the segment lies in the
 capsule), only the shapes nearest the point's position along the segment are tested
 (the nearest centre and its two neighbours: equal shapes spaced along one axis
@@ -150,7 +154,7 @@ def _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst):
 def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
           points, labels, status, use_status, candidate, outside, codes,
           method, scale, offset, per, remove, r_win, r_box, r_axis, r_prm,
-          crop, c_win, c_box, c_axis, c_prm, wc, wr2, ball_first, floor, tile,
+          crop, c_win, c_box, c_axis, c_prm, wc, wr2, ball_first, cull2, floor, tile,
           want_robot, kept_pts, kept_idx, rob_pts, rob_idx, counts):
     """Removal, reach crop and floor crop, tile by tile (module doc).
 
@@ -162,8 +166,9 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
     points) with their flat pixel indices, written per band of ``tile`` rows at
     band × tile × width, ``counts[band] = (kept, robot)``; else ``labels`` in place
     (the segment's code, or ``outside``). ``remove`` / ``crop`` switch the stages;
-    ``ball_first``: the workspace test comes first (only when no robot shape can hold
-    a point outside the ball); ``floor`` = −inf for no floor crop."""
+    ``ball_first``: the points farther than √cull2 from the workspace centre are
+    dropped first (when no robot shape reaches that far: see :func:`fast.classify`);
+    ``floor`` = −inf for no floor crop."""
     if from_depth:
         h, w = depth.shape
     else:
@@ -213,17 +218,16 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
                         zz = points[v, u, 2]
                     ob = False
                     if crop:
-                        if use_status and not from_depth:
-                            ob = status[v, u] == 3
-                        else:
-                            dx = x - wc[0]
-                            dy = y - wc[1]
-                            dz = zz - wc[2]
-                            ob = not dx * dx + dy * dy + dz * dz < wr2
-                    if ob and ball_first:
-                        if not from_depth:
-                            labels[v, u] = outside
-                        continue
+                        dx = x - wc[0]
+                        dy = y - wc[1]
+                        dz = zz - wc[2]
+                        d2 = dx * dx + dy * dy + dz * dz
+                        ob = status[v, u] == 3 if use_status and not from_depth \
+                            else not d2 < wr2
+                        if ob and ball_first and d2 >= cull2:
+                            if not from_depth:
+                                labels[v, u] = outside
+                            continue
                     buf[n, 0] = x
                     buf[n, 1] = y
                     buf[n, 2] = zz
@@ -295,10 +299,28 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
             counts[ty, 1] = nr
 
 
+@njit(parallel=True, cache=True)
+def remove_rows(points, labels, win, method, prm, codes, candidate):
+    """Robot removal alone, by image rows: each row tests, shapes from the last to the
+    first, the candidate pixels inside each shape's window (``win`` per shape, rows
+    of ``prm``); the first shape that contains a point labels it with ``codes[s]``."""
+    h = labels.shape[0]
+    n = prm.shape[0]
+    for v in prange(h):
+        for s in range(n - 1, -1, -1):
+            if v < win[s, 2] or v >= win[s, 3]:
+                continue
+            code = codes[s]
+            for u in range(win[s, 0], win[s, 1]):
+                if labels[v, u] == candidate and _inside(
+                        method, points[v, u, 0], points[v, u, 1], points[v, u, 2], prm, s):
+                    labels[v, u] = code
+
+
 @njit(cache=True)
 def robot_points(points, method, scale, offset, per, box, axis, prm, out):
     """``out[i]`` = whether point i (N, 3) is inside a shape of any segment (the
-    box, capsule and nearest-shape culls of :func:`classify`)."""
+    box, capsule and nearest-shape culls of :func:`tiles`)."""
     for i in range(points.shape[0]):
         px = points[i, 0]
         py = points[i, 1]

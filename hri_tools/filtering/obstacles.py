@@ -72,26 +72,23 @@ def _gather(pts: Array, idx: NDArray[np.int64], counts: NDArray[np.int64], col: 
 
 def _buffers(filt: RobotFilter, h: int, w: int, with_robot: bool
              ) -> tuple[Array, NDArray[np.int64], Array, NDArray[np.int64], NDArray[np.int64]]:
-    """The kernel's output buffers for an h × w image, kept on the filter (the results
-    are copied out of them, so a call never sees another's data)."""
-    n_px = h * w
-    n_rob = n_px if with_robot else 0
-    buf = filt.__dict__.get("_obstacle_buffers")
-    if buf is None or buf[0].shape[0] != n_px or buf[2].shape[0] < n_rob:
-        buf = (np.empty((n_px, 3)), np.empty(n_px, dtype=np.int64), np.empty((n_rob, 3)),
-               np.empty(n_rob, dtype=np.int64),
-               np.zeros(((h + fast.TILE - 1) // fast.TILE, 2), dtype=np.int64))
-        filt.__dict__["_obstacle_buffers"] = buf
-    if buf[4].shape[0] != (h + fast.TILE - 1) // fast.TILE:
-        buf = (*buf[:4], np.zeros(((h + fast.TILE - 1) // fast.TILE, 2), dtype=np.int64))
-        filt.__dict__["_obstacle_buffers"] = buf
-    return buf
+    """The kernel's output buffers for an h × w image, kept on the filter between
+    frames (the results are copied out of them)."""
+    key = (h, w, with_robot)
+    if filt.obstacle_buffers is None or filt.obstacle_buffers[0] != key:
+        n_rob = h * w if with_robot else 0
+        filt.obstacle_buffers = (key, (
+            np.empty((h * w, 3)), np.empty(h * w, dtype=np.int64), np.empty((n_rob, 3)),
+            np.empty(n_rob, dtype=np.int64),
+            np.zeros(((h + fast.TILE - 1) // fast.TILE, 2), dtype=np.int64)))
+    return filt.obstacle_buffers[1]
 
 
 def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
                     T_bd: ArrayLike, q: ArrayLike, with_robot: bool = False) -> ObstaclePoints:
     """The kept points of ``filt`` on one frame at ``q``, equal to
-    ``filt(depth, camera, T_bd, q).kept_points()`` (module doc); one thread."""
+    ``filt(depth, camera, T_bd, q).kept_points()`` (module doc), on ``filt.threads``
+    threads (bands of tile rows)."""
     d, T = check_inputs(depth, camera, T_bd)
     shapes = filt.shapes(q)
     enlarged = shapes.enlarged(filt.reach_margin) if filt.reach_margin is not None else None
@@ -102,7 +99,8 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     r = fast.packed(shapes, camera, T, filt.min_range, filt.max_range, wc, T_db)
     c = fast.packed(enlarged, camera, T, filt.min_range, filt.max_range, wc, T_db) \
         if enlarged is not None else r
-    ball_first = enlarged is not None and r.reach < np.sqrt(wr2) - fast.BALL_SLACK
+    ball_first, cull2 = fast.ball_cull(True, r.reach, wr2) if enlarged is not None \
+        else (False, np.inf)
     floor = filt.min_height if filt.min_height > 0.0 else -np.inf
     h, w = d.shape
     kept_pts, kept_idx, rob_pts, rob_idx, counts = _buffers(filt, h, w, with_robot)
@@ -111,11 +109,11 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     with kernel_threads(filt.threads):
         kern.tiles(True, d, depth_scale(d), xcol, float(camera.fy), float(camera.cy),
                    np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]),
-                   float(filt.min_range), float(filt.max_range), fast._NO_CLOUD,
-                   fast._NO_LABELS, fast._NO_STATUS, False, 0, 0, codes, r.method, r.scale,
+                   float(filt.min_range), float(filt.max_range), fast.NO_CLOUD,
+                   fast.NO_LABELS, fast.NO_STATUS, False, 0, 0, codes, r.method, r.scale,
                    r.offset, r.per, True, r.windows, r.boxes, r.axis, r.rows,
                    enlarged is not None, c.windows, c.boxes, c.axis, c.rows, wc, wr2,
-                   ball_first, floor, fast.TILE, with_robot, kept_pts, kept_idx, rob_pts,
+                   ball_first, cull2, floor, fast.TILE, with_robot, kept_pts, kept_idx, rob_pts,
                    rob_idx, counts)
     band = fast.TILE * w
     pts, idx = _gather(kept_pts, kept_idx, counts, 0, band)

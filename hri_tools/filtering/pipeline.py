@@ -88,6 +88,7 @@ class RobotFilter:
         if not 0.0 < min_range < max_range:
             raise FilterError(f"range gate [{min_range}, {max_range}] m is not valid")
         self._plan = SegmentPlan(model, self.padding, self.padding_per_link, self.table)
+        self.obstacle_buffers: tuple | None = None  # :mod:`obstacles` output buffers
         self.reach_margin = reach_margin
         self.min_height = float(min_height)
         self.min_range = float(min_range)

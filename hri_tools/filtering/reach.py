@@ -20,10 +20,6 @@ from hri_tools.config import Segment
 from hri_tools.robot import RobotModel
 
 Array = NDArray[np.float64]
-#: m added to the workspace radius: no shape comes within 1 µm of the ball's surface,
-#: so a point found outside the ball cannot be inside a shape, whatever the rounding
-#: (the fast path tests the ball first)
-SLACK = 1e-6
 
 
 @dataclass(frozen=True)
@@ -90,13 +86,13 @@ def reach_bounds(model: RobotModel, centre: Array) -> dict[str, float]:
 
 
 def workspace_ball(model: RobotModel, table: Mapping[str, Segment], extent: Array) -> Workspace:
-    """The ball that holds every shape at every configuration, with :data:`SLACK` to
-    spare; ``extent[k]`` is how far segment k's shapes reach from the segment."""
+    """The ball that holds every shape at every configuration; ``extent[k]`` is how far
+    segment k's shapes reach from the segment."""
     c = waist_centre(model, table)
     b = reach_bounds(model, c)
     r = max(max(b[s.link], b[s.end]) + float(e)
             for s, e in zip(table.values(), extent, strict=True))
-    return Workspace(c, float(r) + SLACK)
+    return Workspace(c, float(r))
 
 
 def crop_floor(labels: NDArray[np.uint16], points: Array, min_height: float) -> None:

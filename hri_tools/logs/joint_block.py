@@ -11,12 +11,14 @@ the messages differ in any other byte, and the caller decodes them one by one
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from itertools import islice
 
 import numpy as np
 
-from hri_tools.logs.cdr_decode import Cursor, joint_state
+from hri_tools.logs.cdr_decode import CdrError, Cursor, joint_state
+from hri_tools.logs.interpolate import JointTrajectory
 
 _HEADER = 4  # CDR encapsulation header
 
@@ -83,3 +85,34 @@ def decode_rows(raw: np.ndarray) -> JointBlock | None:
     pos = doubles(*seqs[0])
     vel = doubles(*seqs[1]) if seqs[1][1] == n else None
     return JointBlock(sec * 1_000_000_000 + nsec, names, pos, vel)
+
+
+def block_trajectory(datas: Iterator[bytes], topic: str,
+                     batch: int = 65536) -> JointTrajectory | None:
+    """A topic's messages decoded a batch at a time by :func:`decode_block`; None (then
+    decode them one by one) unless every batch has the first one's layout, none is
+    malformed and the stamps never go backwards."""
+    blocks: list[JointBlock] = []
+    while True:
+        chunk = list(islice(datas, batch))
+        if not chunk:
+            break
+        try:
+            b = decode_block(chunk)
+        except CdrError:
+            return None  # the message-by-message pass names the bad message
+        if b is None or (blocks and (b.names != blocks[0].names or
+                                     (b.velocity is None) != (blocks[0].velocity is None))):
+            return None
+        blocks.append(b)
+        if len(chunk) < batch:
+            break
+    if not blocks:
+        return None
+    stamps = np.concatenate([b.stamps_ns for b in blocks])
+    if not bool(np.all(np.diff(stamps) >= 0)):
+        return None
+    vel = None if blocks[0].velocity is None else \
+        np.concatenate([b.velocity for b in blocks if b.velocity is not None])
+    return JointTrajectory(topic, blocks[0].names, stamps,
+                           np.concatenate([b.position for b in blocks]), vel)

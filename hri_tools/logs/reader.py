@@ -269,7 +269,10 @@ class LogReader:
 
         info = self.topic(topic, sch.JOINT_STATE)
         if info.message_encoding == sch.MESSAGE_ENCODING:
-            traj = self._joint_block(topic, start_ns, end_ns)
+            from hri_tools.logs.joint_block import block_trajectory
+
+            traj = block_trajectory((bytes(m.data) for _, m in
+                                     self.messages([topic], start_ns, end_ns)), topic)
             if traj is not None:
                 return traj
         stream = JointStream(topic)
@@ -299,44 +302,6 @@ class LogReader:
         if last is None:
             return None
         return int(self.decode(info, last).stamp_ns)
-
-    def _joint_block(self, topic: str, start_ns: int | None = None, end_ns: int | None = None,
-                     batch: int = 65536) -> JointTrajectory | None:
-        """:func:`joint_block.decode_block` over batches of messages; None (decode
-        one by one) unless every batch has the first one's layout and the stamps
-        never go backwards."""
-        from hri_tools.logs.joint_block import JointBlock, decode_block
-
-        blocks: list[JointBlock] = []
-        datas: list[bytes] = []
-        it = self.messages([topic], start_ns, end_ns)
-        while True:
-            datas.clear()
-            for _, m in it:
-                datas.append(bytes(m.data))
-                if len(datas) == batch:
-                    break
-            if not datas:
-                break
-            try:
-                b = decode_block(datas)
-            except CdrError:
-                return None  # the message-by-message pass names the bad message
-            if b is None or (blocks and (b.names != blocks[0].names or
-                                         (b.velocity is None) != (blocks[0].velocity is None))):
-                return None
-            blocks.append(b)
-            if len(datas) < batch:
-                break
-        if not blocks:
-            return None
-        stamps = np.concatenate([b.stamps_ns for b in blocks])
-        if not bool(np.all(np.diff(stamps) >= 0)):
-            return None
-        vel = None if blocks[0].velocity is None else \
-            np.concatenate([b.velocity for b in blocks if b.velocity is not None])
-        return JointTrajectory(topic, blocks[0].names, stamps,
-                               np.concatenate([b.position for b in blocks]), vel)
 
     def _decoded_js(self, topic: str, cache: dict, start_ns: int | None = None,
                     end_ns: int | None = None) -> Iterator[tuple[int, dec.JointStateMsg]]:

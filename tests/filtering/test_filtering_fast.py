@@ -153,3 +153,18 @@ def test_segment_plan_equals_padded_segments(robot) -> None:
         np.testing.assert_array_equal(a.codes, b.codes)
         np.testing.assert_array_equal(a.ends, b.ends)
         np.testing.assert_array_equal(a.radii, b.radii)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_removal_alone_equals_reference(robot, camera_pose, method: str) -> None:
+    from hri_tools.filtering import fast
+
+    for seed in range(3):
+        _rng, cam, T, q, depth = _setups(200 + seed, robot, camera_pose)
+        f = RobotFilter(robot, method, lam=3 + seed, cylinder_caps=bool(seed % 2))
+        cloud = depth_to_cloud(depth, cam, T)
+        shapes = f.shapes(q)
+        labels = fast.initial_labels(cloud)
+        fast.remove_robot(cloud, labels, shapes, cam, T)
+        np.testing.assert_array_equal(labels, label_reference(cloud, shapes, None, None))
+        assert lab.robot_mask(labels).sum() > 0

@@ -29,3 +29,13 @@ def test_obstacles_equal_kept_points(robot, camera_pose, seed: int) -> None:
         assert len(got.points) > 0 and got.n_robot > 0
         plain = f.obstacles(depth, cam, T, q)
         assert plain.robot_points is None and plain.n_robot == got.n_robot
+
+
+def test_obstacles_on_two_threads_equal_one(robot, camera_pose) -> None:
+    _rng, cam, T, q, depth = _setups(4, robot, camera_pose)
+    for method in METHODS:
+        one = RobotFilter(robot, method, threads=1).obstacles(depth, cam, T, q, True)
+        two = RobotFilter(robot, method, threads=2).obstacles(depth, cam, T, q, True)
+        np.testing.assert_array_equal(one.points, two.points)
+        np.testing.assert_array_equal(one.index, two.index)
+        np.testing.assert_array_equal(one.robot_points, two.robot_points)
