@@ -15,7 +15,8 @@ from hri_tools.sim.motion import (
 from hri_tools.sim.obstacles import PointObstacle, WorldSpec
 from hri_tools.sim.operator import Operator
 from hri_tools.sim.paths import KeyframePath, OscillatePath, Path, StaticPath, path_from_dict
-from hri_tools.sim.plant import MODES, Distances, Plant, StepInfo, limit_command
+from hri_tools.sim.plant import MODES, Distances, Plant, StepInfo
+from hri_tools.sim.plant_kernels import limit_command
 from hri_tools.sim.poses import PoseSolution, aim_configuration, start_configuration
 from hri_tools.sim.record import RecordResult, parse_resolution, record
 from hri_tools.sim.scenarios import (

@@ -7,7 +7,8 @@ import pytest
 
 from hri_tools.sim.errors import CommandError
 from hri_tools.sim.obstacles import make_body
-from hri_tools.sim.plant import Plant, limit_command
+from hri_tools.sim.plant import Plant
+from hri_tools.sim.plant_kernels import limit_command
 from hri_tools.sim.scenarios import load_scenario
 
 
