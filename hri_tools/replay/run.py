@@ -210,9 +210,9 @@ def replay_log(path: str | Path, config: Config | None = None,
             raise ReplayError(f"{path}: empty time range [{start_ns / 1e9:g}, "
                               f"{end_ns / 1e9:g}] s")
         js, names = _start_state(reader, js_topic, start_ns, tol_ns)
-        order = np.array([names.index(n) for n in model.joint_names])
         if not js.matched or js.position is None:
             raise ReplayError(f"{path}: no joint state at the start ({start_ns / 1e9:g} s)")
+        order = np.array([names.index(n) for n in model.joint_names])
         q0 = np.asarray(js.position, float)[order]
         qd0 = (np.asarray(js.velocity, float)[order] if js.velocity is not None
                else np.zeros(model.n))

@@ -91,3 +91,14 @@ def test_frames_against_a_trajectory_match_the_one_pass_stream() -> None:
         assert fa.joints.reason == fb.joints.reason
         if fa.matched:
             np.testing.assert_array_equal(fa.joints.position, fb.joints.position)
+
+
+@pytest.mark.parametrize("name", ["exp1_closed_loop.mcap", "calibration.mcap"])
+def test_last_stamp_and_a_window_read_only_part_of_the_log(name: str) -> None:
+    with LogReader(FIXTURES / name) as r:
+        traj = r.joint_states()
+        assert r.last_stamp() == int(traj.stamps_ns[-1])
+        lo, hi = int(traj.stamps_ns[10]), int(traj.stamps_ns[40])
+        part = r.joint_states(start_ns=lo, end_ns=hi)  # log time = stamp in our logs
+    np.testing.assert_array_equal(part.stamps_ns, traj.stamps_ns[10:40])
+    np.testing.assert_array_equal(part.position, traj.position[10:40])
