@@ -19,7 +19,7 @@ from hri_tools.filtering import kernels as kern
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.cylinders import Cylinders
 from hri_tools.filtering.ellipsoids import Ellipsoids
-from hri_tools.filtering.reach import Workspace, crop_floor
+from hri_tools.filtering.reach import Workspace
 from hri_tools.filtering.shapes import ShapeSet
 from hri_tools.filtering.spheres import Spheres
 from hri_tools.filtering.windows import EPS, pixel_windows, window
@@ -161,57 +161,65 @@ def packed(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array, zmin: float = M
                   float(reach))
 
 
-def ball_cull(removal: bool, reach: float, wr2: float) -> tuple[bool, float]:
-    """Whether points far outside the workspace ball may be dropped before the removal,
-    and the squared distance beyond which they are: with no removal, the ball itself;
-    else R + :data:`BALL_SLACK`, when the shapes (``reach``) stay inside the ball."""
-    if not removal:
-        return True, wr2
-    radius = float(np.sqrt(wr2))
-    if not reach <= radius + 1e-9:
-        return False, np.inf
-    return True, (radius + BALL_SLACK) ** 2
+@dataclass(frozen=True)
+class TileJob:
+    """What :func:`kernels.tiles` needs besides its source and sink: the robot's and
+    the enlarged shapes packed (``c`` is ``r`` when there is no crop), the workspace
+    ball, the far-outside cull and the floor height."""
+
+    r: Packed
+    c: Packed
+    crop: bool
+    wc: Array
+    wr2: float
+    ball_first: bool
+    cull2: float
+    floor: float
+    codes: NDArray[np.uint16]
 
 
-def classify(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet | None,
-             enlarged: ShapeSet | None, workspace: Workspace | None, camera: PinholeCamera,
-             T_bd: Array, zmin: float = MIN_RANGE, zmax: float = MAX_RANGE,
-             min_height: float = 0.0, threads: int | None = None) -> None:
-    """In place, on the ``KEPT`` pixels: removal by ``shapes`` (None: none), then the
-    §4.3.3 crop by the workspace and ``enlarged`` (None: none), then the floor crop
-    below ``min_height`` (≤ 0: none)."""
-    ref = shapes if shapes is not None else enlarged
-    if ref is None and min_height <= 0.0:
-        return
-    if ref is None:  # the floor crop alone
-        crop_floor(labels, cloud.points, min_height)
-        return
-    if shapes is not None and enlarged is not None and type(shapes) is not type(enlarged):
+def tile_job(shapes: ShapeSet, enlarged: ShapeSet | None, workspace: Workspace | None,
+             camera: PinholeCamera, T_bd: Array, zmin: float = MIN_RANGE,
+             zmax: float = MAX_RANGE, min_height: float = 0.0) -> TileJob:
+    """Removal by ``shapes``, then the §4.3.3 crop by the workspace and ``enlarged``
+    (None: no crop), then the floor crop below ``min_height`` (≤ 0: none).
+
+    Points farther than R + :data:`BALL_SLACK` from the workspace centre are dropped
+    first, when the shapes stay inside the ball (they do for the filter's own
+    workspace): none of them can be inside a shape."""
+    if enlarged is not None and type(shapes) is not type(enlarged):
         raise TypeError("shapes and enlarged shapes must be of one method")
-    if workspace is None:
-        wc, wr2 = np.zeros(3), np.inf
-    else:
-        wc, wr2 = np.asarray(workspace.centre, dtype=float), workspace.radius * workspace.radius
+    crop = enlarged is not None
+    ws = workspace if crop else None
+    wc = np.zeros(3) if ws is None else np.asarray(ws.centre, dtype=float)
+    wr2 = np.inf if ws is None else ws.radius * ws.radius
     T_db = invert(T_bd)
-    r = packed(shapes, camera, T_bd, zmin, zmax, wc, T_db) if shapes is not None else None
-    c = packed(enlarged, camera, T_bd, zmin, zmax, wc, T_db) if enlarged is not None else None
-    some = r if r is not None else c
-    assert some is not None
-    r = r if r is not None else some
-    c = c if c is not None else some
-    use = cloud.roi is not None and workspace is not None and \
-        cloud.roi[1] == workspace.radius and np.array_equal(cloud.roi[0], wc)
+    r = packed(shapes, camera, T_bd, zmin, zmax, wc, T_db)
+    c = packed(enlarged, camera, T_bd, zmin, zmax, wc, T_db) if enlarged is not None else r
+    radius = float(np.sqrt(wr2))
+    ball_first = crop and r.reach <= radius + 1e-9
+    cull2 = (radius + BALL_SLACK) ** 2 if ball_first else np.inf
     floor = float(min_height) if min_height > 0.0 else -np.inf
-    ball_first, cull2 = ball_cull(shapes is not None, r.reach, wr2) if enlarged is not None \
-        else (False, np.inf)
-    codes = np.ascontiguousarray(ref.codes, dtype=np.uint16)
+    return TileJob(r, c, crop, wc, wr2, ball_first, cull2, floor,
+                   np.ascontiguousarray(shapes.codes, dtype=np.uint16))
+
+
+def classify(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet, enlarged: ShapeSet | None,
+             workspace: Workspace | None, camera: PinholeCamera, T_bd: Array,
+             zmin: float = MIN_RANGE, zmax: float = MAX_RANGE, min_height: float = 0.0,
+             threads: int | None = None) -> None:
+    """:func:`tile_job`'s stages in place on the ``KEPT`` pixels of an organised cloud."""
+    j = tile_job(shapes, enlarged, workspace, camera, T_bd, zmin, zmax, min_height)
+    use = cloud.roi is not None and j.crop and workspace is not None and \
+        cloud.roi[1] == workspace.radius and np.array_equal(cloud.roi[0], j.wc)
+    r, c = j.r, j.c
     with kernel_threads(threads):
         kern.tiles(False, NO_DEPTH, 1.0, NO_F64, 1.0, 0.0, EYE3, NO_3, 0.0, 0.0,
-                   cloud.points, labels, cloud.status, use, lab.KEPT, lab.OUT_OF_REACH, codes,
-                   some.method, some.scale, some.offset, some.per, shapes is not None,
-                   r.windows, r.boxes, r.axis, r.rows, enlarged is not None, c.windows,
-                   c.boxes, c.axis, c.rows, wc, wr2, ball_first, cull2, floor, TILE, False,
-                   NO_PTS, NO_IDX, NO_PTS, NO_IDX, NO_COUNTS)
+                   cloud.points, labels, cloud.status, use, lab.KEPT, lab.OUT_OF_REACH,
+                   j.codes, r.method, r.scale, r.offset, r.per, r.windows, r.boxes, r.axis,
+                   r.rows, j.crop, c.windows, c.boxes, c.axis, c.rows, j.wc, j.wr2,
+                   j.ball_first, j.cull2, j.floor, TILE, False, NO_PTS, NO_IDX, NO_PTS,
+                   NO_IDX, NO_COUNTS)
 
 
 def remove_robot(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet, camera: PinholeCamera,
@@ -225,14 +233,6 @@ def remove_robot(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet, camera: Pin
     with kernel_threads(threads):
         kern.remove_rows(cloud.points, labels, win, method, np.ascontiguousarray(rows), codes,
                          lab.KEPT)
-
-
-def crop(cloud: Cloud, labels: lab.Labels, enlarged: ShapeSet, workspace: Workspace | None,
-         camera: PinholeCamera, T_bd: Array, zmin: float = MIN_RANGE,
-         zmax: float = MAX_RANGE, threads: int | None = None) -> None:
-    """§4.3.3 in place: ``KEPT`` pixels outside the workspace or outside every enlarged
-    shape become ``OUT_OF_REACH``."""
-    classify(cloud, labels, None, enlarged, workspace, camera, T_bd, zmin, zmax, 0.0, threads)
 
 
 def robot_points(points: Array, shapes: ShapeSet, camera: PinholeCamera, T_bd: Array,

@@ -153,7 +153,7 @@ def _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst):
 @njit(parallel=True, cache=True)
 def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
           points, labels, status, use_status, candidate, outside, codes,
-          method, scale, offset, per, remove, r_win, r_box, r_axis, r_prm,
+          method, scale, offset, per, r_win, r_box, r_axis, r_prm,
           crop, c_win, c_box, c_axis, c_prm, wc, wr2, ball_first, cull2, floor, tile,
           want_robot, kept_pts, kept_idx, rob_pts, rob_idx, counts):
     """Removal, reach crop and floor crop, tile by tile (module doc).
@@ -165,7 +165,7 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
     Sink: with ``from_depth`` the kept points (and, with ``want_robot``, the robot
     points) with their flat pixel indices, written per band of ``tile`` rows at
     band × tile × width, ``counts[band] = (kept, robot)``; else ``labels`` in place
-    (the segment's code, or ``outside``). ``remove`` / ``crop`` switch the stages;
+    (the segment's code, or ``outside``). ``crop`` switches the reach crop on;
     ``ball_first``: the points farther than √cull2 from the workspace centre are
     dropped first (when no robot shape reaches that far: see :func:`fast.classify`);
     ``floor`` = −inf for no floor crop."""
@@ -243,7 +243,7 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
             if n == 0:
                 continue
             # 2. the segments that can hold them
-            mr = _tile_segments(r_win, r_box, v0, v1, u0, u1, bb, r_lst) if remove else 0
+            mr = _tile_segments(r_win, r_box, v0, v1, u0, u1, bb, r_lst)
             mc = _tile_segments(c_win, c_box, v0, v1, u0, u1, bb, c_lst) if crop else 0
             # 3. each point: robot (highest segment), else outside, else kept. The
             # enlarged segment that holds a point moves to the front of c_lst (tried

@@ -23,7 +23,6 @@ from hri_tools.filtering.pipeline import FilterResult, RobotFilter
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
 from hri_tools.logs import DEFAULT_TOLERANCE_NS, LogReader, schemas
-from hri_tools.logs.interpolate import JointTrajectory
 from hri_tools.robot import RobotModel
 
 Array = NDArray[np.float64]
@@ -110,19 +109,6 @@ def joint_order(reader: LogReader, model: RobotModel,
     raise FilterError(f"{reader.path}: {topic} has no messages")
 
 
-def trajectory_order(trajectory: JointTrajectory, model: RobotModel,
-                     reader: LogReader) -> NDArray[np.intp]:
-    """:func:`joint_order` from joint states already read."""
-    names = list(trajectory.names)
-    if not len(trajectory):
-        raise FilterError(f"{reader.path}: {trajectory.topic} has no messages")
-    missing = [n for n in model.joint_names if n not in names]
-    if missing:
-        raise FilterError(f"{reader.path}: {trajectory.topic} lacks joints {', '.join(missing)} "
-                          f"(all {model.n} are needed to place the robot's shapes)")
-    return np.array([names.index(n) for n in model.joint_names])
-
-
 @dataclass(frozen=True)
 class LogFrame:
     """One depth frame of a log, filtered or skipped (``skipped`` gives the reason)."""
@@ -158,16 +144,12 @@ class _Labels:
 def log_frames(reader: LogReader, model: RobotModel, extrinsics: Extrinsics, *,
                topic: str = schemas.DEPTH_TOPIC, tolerance_ns: int = DEFAULT_TOLERANCE_NS,
                start_ns: int | None = None, end_ns: int | None = None,
-               with_labels: bool = False,
-               trajectory: JointTrajectory | None = None) -> Iterator[LogFrame]:
+               with_labels: bool = False) -> Iterator[LogFrame]:
     """Every depth frame with its joint configuration (model order) and T_bd, or the
-    reason it cannot be filtered; ground-truth labels when asked and present.
-    ``trajectory``: the log's joint states already read (not read again)."""
-    order = joint_order(reader, model) if trajectory is None else \
-        trajectory_order(trajectory, model, reader)
+    reason it cannot be filtered; ground-truth labels when asked and present."""
+    order = joint_order(reader, model)
     labels = _Labels(reader, start_ns, end_ns) if with_labels else None
-    for fr in reader.frames(topic, start_ns=start_ns, end_ns=end_ns, tolerance_ns=tolerance_ns,
-                            trajectory=trajectory):
+    for fr in reader.frames(topic, start_ns=start_ns, end_ns=end_ns, tolerance_ns=tolerance_ns):
         gt = labels.at(fr.stamp_ns) if labels is not None else None
         if not fr.matched:
             reason = fr.joints.reason if fr.joints is not None else "no joint state"

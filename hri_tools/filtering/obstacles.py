@@ -22,7 +22,6 @@ from numpy.typing import ArrayLike, NDArray
 from hri_tools.filtering import fast
 from hri_tools.filtering import kernels as kern
 from hri_tools.geometry.camera import PinholeCamera
-from hri_tools.geometry.transforms import invert
 from hri_tools.sensing.cloud import check_inputs, depth_scale
 from hri_tools.sensing.parallel import kernel_threads
 
@@ -92,29 +91,20 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     d, T = check_inputs(depth, camera, T_bd)
     shapes = filt.shapes(q)
     enlarged = shapes.enlarged(filt.reach_margin) if filt.reach_margin is not None else None
-    ws = filt.workspace if enlarged is not None else None
-    wc = np.zeros(3) if ws is None else np.asarray(ws.centre, dtype=float)
-    wr2 = np.inf if ws is None else ws.radius * ws.radius
-    T_db = invert(T)
-    r = fast.packed(shapes, camera, T, filt.min_range, filt.max_range, wc, T_db)
-    c = fast.packed(enlarged, camera, T, filt.min_range, filt.max_range, wc, T_db) \
-        if enlarged is not None else r
-    ball_first, cull2 = fast.ball_cull(True, r.reach, wr2) if enlarged is not None \
-        else (False, np.inf)
-    floor = filt.min_height if filt.min_height > 0.0 else -np.inf
+    j = fast.tile_job(shapes, enlarged, filt.workspace, camera, T, filt.min_range,
+                      filt.max_range, filt.min_height)
+    r, c = j.r, j.c
     h, w = d.shape
     kept_pts, kept_idx, rob_pts, rob_idx, counts = _buffers(filt, h, w, with_robot)
     xcol = (np.arange(w) - float(camera.cx)) / float(camera.fx)
-    codes = np.ascontiguousarray(shapes.codes, dtype=np.uint16)
     with kernel_threads(filt.threads):
         kern.tiles(True, d, depth_scale(d), xcol, float(camera.fy), float(camera.cy),
                    np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]),
                    float(filt.min_range), float(filt.max_range), fast.NO_CLOUD,
-                   fast.NO_LABELS, fast.NO_STATUS, False, 0, 0, codes, r.method, r.scale,
-                   r.offset, r.per, True, r.windows, r.boxes, r.axis, r.rows,
-                   enlarged is not None, c.windows, c.boxes, c.axis, c.rows, wc, wr2,
-                   ball_first, cull2, floor, fast.TILE, with_robot, kept_pts, kept_idx, rob_pts,
-                   rob_idx, counts)
+                   fast.NO_LABELS, fast.NO_STATUS, False, 0, 0, j.codes, r.method, r.scale,
+                   r.offset, r.per, r.windows, r.boxes, r.axis, r.rows, j.crop, c.windows,
+                   c.boxes, c.axis, c.rows, j.wc, j.wr2, j.ball_first, j.cull2, j.floor,
+                   fast.TILE, with_robot, kept_pts, kept_idx, rob_pts, rob_idx, counts)
     band = fast.TILE * w
     pts, idx = _gather(kept_pts, kept_idx, counts, 0, band)
     n_robot = int(counts[:, 1].sum())

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -19,6 +20,9 @@ from numpy.typing import NDArray
 
 from hri_tools.logs import mcap_read as mr
 from hri_tools.logs.errors import LogFormatError
+
+if TYPE_CHECKING:
+    from hri_tools.logs.reader import LogReader
 
 MESSAGE = 0x05  # the MCAP Message opcode
 _HEADER = 22  # channel (2), sequence (4), log time (8), publish time (8)
@@ -83,7 +87,8 @@ class Group:
         return buf[self.start[:, None] + np.arange(int(self.length[0]))]
 
     def message(self, buf: NDArray[np.uint8], i: int, channel: int) -> mr.RawMessage:
-        """Message i as a :class:`mcap_read.RawMessage` (its bytes a view)."""
+        """Message i as a :class:`mcap_read.RawMessage` (its bytes a view; the
+        sequence number and publish time, which no reader here uses, are 0)."""
         a = int(self.start[i])
         return mr.RawMessage(channel, 0, int(self.log_time[i]), 0,
                              memoryview(buf)[a:a + int(self.length[i])])
@@ -110,23 +115,20 @@ def group(buf: NDArray[np.uint8], channels: Iterable[int], path: Path, offset: i
     return out
 
 
-def chunk_groups(reader: object, channels: list[int], start_ns: int | None,
+def chunk_groups(reader: LogReader, channels: list[int], start_ns: int | None,
                  end_ns: int | None) -> Iterator[tuple[NDArray[np.uint8], dict[int, Group]]]:
     """(chunk bytes, groups) of the chunks holding ``channels``, in time order;
     ValueError (now, not when iterated) if the chunks overlap in time (then read
     message by message, merged)."""
-    chunks, overlapping = mr.select_chunks(reader.index, set(channels),  # type: ignore[attr-defined]
-                                           start_ns, end_ns)
+    chunks, overlapping = mr.select_chunks(reader.index, set(channels), start_ns, end_ns)
     if overlapping:
         raise ValueError("overlapping chunks")
     return _iter(reader, chunks, channels, start_ns, end_ns)
 
 
-def _iter(reader: object, chunks: list[mr.ChunkIndex], channels: list[int],
+def _iter(reader: LogReader, chunks: list[mr.ChunkIndex], channels: list[int],
           start_ns: int | None, end_ns: int | None
           ) -> Iterator[tuple[NDArray[np.uint8], dict[int, Group]]]:
     for ci in chunks:
-        records = mr.read_chunk(reader._f, ci, reader._decoder)  # type: ignore[attr-defined]
-        buf = np.frombuffer(records, dtype=np.uint8)
-        yield buf, group(buf, channels, reader.path,  # type: ignore[attr-defined]
-                         ci.chunk_start_offset, start_ns, end_ns)
+        buf = np.frombuffer(reader.read_chunk(ci), dtype=np.uint8)
+        yield buf, group(buf, channels, reader.path, ci.chunk_start_offset, start_ns, end_ns)

@@ -26,7 +26,6 @@ from hri_tools.logs.interpolate import (
     DEFAULT_TOLERANCE_NS,
     JointMatch,
     JointStream,
-    JointTrajectory,
 )
 from hri_tools.logs.joint_block import decode_block, decode_rows
 
@@ -68,13 +67,10 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
                       joints_topic: str | None = sch.JOINT_STATES_TOPIC,
                       start_ns: int | None = None, end_ns: int | None = None,
                       tolerance_ns: int = DEFAULT_TOLERANCE_NS,
-                      require_camera_info: bool = True,
-                      trajectory: JointTrajectory | None = None) -> Iterator[DepthFrame]:
+                      require_camera_info: bool = True) -> Iterator[DepthFrame]:
     """Depth frames of ``topic`` (log time in [start_ns, end_ns)) with joint states.
 
-    ``joints_topic=None`` reads frames alone; ``trajectory`` (the joint topic
-    already read with :meth:`LogReader.joint_states`) matches the frames against it
-    instead of reading the joint topic again. The image topic must have its
+    ``joints_topic=None`` reads frames alone. The image topic must have its
     ``camera_info`` sibling unless ``require_camera_info`` is False.
     """
     depth = reader.topic(topic, sch.IMAGE)
@@ -85,12 +81,11 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
 
             raise LogTopicError(f"{reader.path}: image topic {topic} has no camera_info "
                                 f"({info_topic} missing)")
-    if joints_topic is None or trajectory is not None:
+    if joints_topic is None:
         for k, (info, m) in enumerate(reader.messages([topic], start_ns, end_ns)):
             msg = reader.decode(info, m)
-            joints = None if trajectory is None else trajectory.at(msg.stamp_ns, tolerance_ns)
             yield DepthFrame(k, msg.stamp_ns, m.log_time, msg.frame_id,
-                             depth_array(msg, topic), joints)
+                             depth_array(msg, topic), None)
         return
     js = reader.topic(joints_topic, sch.JOINT_STATE)
     mt = _Matcher(reader, topic, joints_topic, tolerance_ns)

@@ -205,6 +205,10 @@ class LogReader:
 
     # -- messages --------------------------------------------------------------------
 
+    def read_chunk(self, ci: mr.ChunkIndex) -> bytes | memoryview:
+        """The decoded records of one chunk of the index."""
+        return mr.read_chunk(self._f, ci, self._decoder)
+
     def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
                  end_ns: int | None = None) -> Iterator[tuple[TopicInfo, mr.RawMessage]]:
         """(topic, raw message) in log-time order; message data is a view (no copy)."""

@@ -20,7 +20,7 @@ FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
 def test_scan_equals_chunk_messages(name: str) -> None:
     with LogReader(FIXTURES / name) as r:
         for ci in r.index.chunk_indexes[:6]:
-            records = mr.read_chunk(r._f, ci, r._decoder)
+            records = r.read_chunk(ci)
             want = mr.chunk_messages(records, r.path, ci.chunk_start_offset)
             buf = np.frombuffer(records, dtype=np.uint8)
             err, ch, _lt, _st, _ln = scan(buf)
@@ -36,7 +36,7 @@ def test_scan_equals_chunk_messages(name: str) -> None:
 def test_cut_chunk_is_a_format_error() -> None:
     with LogReader(FIXTURES / "operator_approach.mcap") as r:
         ci = r.index.chunk_indexes[0]
-        buf = np.frombuffer(mr.read_chunk(r._f, ci, r._decoder), dtype=np.uint8)
+        buf = np.frombuffer(r.read_chunk(ci), dtype=np.uint8)
     assert scan(buf[:-5])[0] > 0
     with pytest.raises(LogFormatError, match="record cut short"):
         group(buf[:-5], [1], Path("x.mcap"), 0)

@@ -79,20 +79,6 @@ def test_backwards_stamps_still_raise(tmp_path: Path) -> None:
         r.joint_states()
 
 
-def test_frames_against_a_trajectory_match_the_one_pass_stream() -> None:
-    with LogReader(FIXTURES / "operator_approach.mcap") as r:
-        traj = r.joint_states()
-        a = list(r.frames(tolerance_ns=5_000_000))
-        b = list(r.frames(tolerance_ns=5_000_000, trajectory=traj))
-    assert len(a) == len(b) > 0
-    for fa, fb in zip(a, b, strict=True):
-        assert (fa.stamp_ns, fa.matched) == (fb.stamp_ns, fb.matched)
-        assert fa.joints is not None and fb.joints is not None
-        assert fa.joints.reason == fb.joints.reason
-        if fa.matched:
-            np.testing.assert_array_equal(fa.joints.position, fb.joints.position)
-
-
 @pytest.mark.parametrize("name", ["exp1_closed_loop.mcap", "calibration.mcap"])
 def test_last_stamp_and_a_window_read_only_part_of_the_log(name: str) -> None:
     with LogReader(FIXTURES / name) as r:
