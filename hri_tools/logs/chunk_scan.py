@@ -132,3 +132,19 @@ def _iter(reader: LogReader, chunks: list[mr.ChunkIndex], channels: list[int],
     for ci in chunks:
         buf = np.frombuffer(reader.read_chunk(ci), dtype=np.uint8)
         yield buf, group(buf, channels, reader.path, ci.chunk_start_offset, start_ns, end_ns)
+
+
+def last_message(reader: LogReader, topic: str) -> mr.RawMessage | None:
+    """The last message (log time) of ``topic``, reading only the chunks that end
+    last among those holding it (and any overlapping them)."""
+    info = reader.topic(topic)
+    mine = [ci for ci in reader.index.chunk_indexes
+            if not ci.message_index_offsets or info.channel_id in ci.message_index_offsets]
+    if not mine:
+        return None
+    tail = max(ci.message_end_time for ci in mine)
+    start = min(ci.message_start_time for ci in mine if ci.message_end_time >= tail)
+    last = None
+    for _, m in reader.messages([topic], start_ns=start):
+        last = m
+    return last

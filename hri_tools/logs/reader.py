@@ -293,19 +293,10 @@ class LogReader:
     def last_stamp(self, topic: str = sch.JOINT_STATES_TOPIC) -> int | None:
         """The header stamp of the last message (log time) of ``topic``, or None when
         it has none; reads only the chunks around the end of the topic."""
-        info = self.topic(topic)
-        mine = [ci for ci in self.index.chunk_indexes
-                if not ci.message_index_offsets or info.channel_id in ci.message_index_offsets]
-        if not mine:
-            return None
-        tail = max(ci.message_end_time for ci in mine)
-        start = min(ci.message_start_time for ci in mine if ci.message_end_time >= tail)
-        last = None
-        for _, m in self.messages([topic], start_ns=start):
-            last = m
-        if last is None:
-            return None
-        return int(self.decode(info, last).stamp_ns)
+        from hri_tools.logs.chunk_scan import last_message
+
+        last = last_message(self, topic)
+        return None if last is None else int(self.decode(self.topic(topic), last).stamp_ns)
 
     def _decoded_js(self, topic: str, cache: dict, start_ns: int | None = None,
                     end_ns: int | None = None) -> Iterator[tuple[int, dec.JointStateMsg]]:
