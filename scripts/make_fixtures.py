@@ -6,8 +6,13 @@
     .venv/bin/python scripts/make_fixtures.py --doc-images  # also docs/img/simulation_*.png
 
 Each fixture is ``hri record`` of one scenario at 320x240 with RGB, a fixed seed
-and duration (the table below), so the same code gives the same messages; the
-test ``tests/sim/test_sim_fixtures.py`` checks one of them.
+and duration (the table below), so the same code gives the same messages on the
+same kind of CPU; the test ``tests/sim/test_sim_fixtures.py`` checks one of them.
+On another CPU pybullet's dynamics and numpy's SIMD and BLAS kernels round
+differently: ``--check`` then accepts float64 fields within ``FLOAT_RTOL`` (and,
+for the closed-loop fixtures, whose controller sees the depth frames, a few
+silhouette pixels and joint positions within ``CLOSED_LOOP_DQ``), and prints
+how far each fixture is from the committed one.
 
 The closed-loop fixtures ``exp1..exp3_closed_loop.mcap`` are ``hri record
 --controller`` of the experiments: the controller in the loop, seeing the world
@@ -21,7 +26,10 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -67,6 +75,104 @@ def messages(path: Path) -> list[tuple[str, int, bytes]]:
         return [(info.topic, m.log_time, bytes(m.data)) for info, m in r.messages()]
 
 
+#: float64 fields may differ by this much (relative to the larger magnitude, or to 1e-3
+#: below it) and the fixture still count as regenerated: the rounding of pybullet's
+#: dynamics and of numpy's SIMD and BLAS kernels depends on the CPU
+FLOAT_RTOL = 1e-9
+#: closed-loop fixtures: the controller sees the depth frames, so a silhouette pixel
+#: that flips with the rounding of a pose moves the trajectory a little
+CLOSED_LOOP_DQ = 1e-5  # rad
+DEPTH_PIXELS = 1e-4  # fraction of all depth pixels that may differ
+
+
+@dataclass
+class Comparison:
+    """A regenerated fixture against the committed one."""
+
+    same: bool  # every message identical
+    structure: bool  # same topics, message counts and log times
+    differing: dict[str, int] = field(default_factory=dict)  # messages per topic
+    float_words: float = 0.0  # largest relative difference of a float64 field
+    depth_pixels: float = 0.0  # fraction of depth pixels that differ
+    max_dq: float = 0.0  # largest joint position difference (rad)
+    other: str = ""  # a difference that is not a number (the first one)
+
+    def ok(self, closed_loop: bool) -> bool:
+        """Same, or the same to the rounding of the CPU (the module constants)."""
+        if self.same:
+            return True
+        if not self.structure or self.other or self.depth_pixels > DEPTH_PIXELS:
+            return False
+        if closed_loop:
+            return self.max_dq <= CLOSED_LOOP_DQ
+        return self.float_words <= FLOAT_RTOL and self.depth_pixels == 0.0
+
+    def summary(self) -> str:
+        if self.same:
+            return "same messages"
+        if not self.structure:
+            return "DIFFERENT (topics, message counts or log times)"
+        topics = ", ".join(f"{t} ×{n}" for t, n in sorted(self.differing.items()))
+        return (f"{topics} differ: float64 fields by ≤ {self.float_words:.2g} (relative), "
+                f"joint positions by ≤ {self.max_dq:.2g} rad, depth pixels "
+                f"{100 * self.depth_pixels:.4f}%" + (f"; {self.other}" if self.other else ""))
+
+
+def _float_gap(a: bytes, b: bytes) -> float | None:
+    """Largest relative difference of the 8-byte-aligned float64 words where two CDR
+    payloads of one length differ (None: a difference that is not a finite float)."""
+    n = (len(a) - 4) // 8 * 8
+    x = np.frombuffer(a, dtype=np.float64, count=n // 8, offset=4)
+    y = np.frombuffer(b, dtype=np.float64, count=n // 8, offset=4)
+    if a[4 + n:] != b[4 + n:] or a[:4] != b[:4]:
+        return None
+    k = np.flatnonzero(x != y)
+    if not np.all(np.isfinite(x[k]) & np.isfinite(y[k])):
+        return None
+    gap = np.abs(x[k] - y[k]) / np.maximum(np.maximum(np.abs(x[k]), np.abs(y[k])), 1e-3)
+    return float(gap.max()) if k.size else 0.0
+
+
+def compare(new: Path, old: Path) -> Comparison:
+    """Message by message: identical, or how far the numbers are apart."""
+    from hri_tools.logs import schemas as sch
+    from hri_tools.logs.reader import LogReader
+
+    a, b = messages(new), messages(old)
+    if [(t, n) for t, n, _ in a] != [(t, n) for t, n, _ in b]:
+        return Comparison(False, False)
+    c = Comparison(a == b, True)
+    if c.same:
+        return c
+    images = {sch.DEPTH_TOPIC, sch.RGB_TOPIC, sch.GT_LABELS_TOPIC}
+    for (topic, _, x), (_, _, y) in zip(a, b, strict=True):
+        if x == y:
+            continue
+        c.differing[topic] = c.differing.get(topic, 0) + 1
+        if topic in images:
+            continue
+        gap = _float_gap(x, y) if len(x) == len(y) else None
+        if gap is None:
+            c.other = c.other or f"{topic}: a difference that is not a float64 field"
+        else:
+            c.float_words = max(c.float_words, gap)
+    with LogReader(new) as ra, LogReader(old) as rb:
+        for topic in (sch.RGB_TOPIC, sch.GT_LABELS_TOPIC):
+            if c.differing.get(topic):
+                c.other = c.other or f"{topic}: images differ"
+        if c.differing.get(sch.DEPTH_TOPIC):
+            n = total = 0
+            for fa, fb in zip(ra.images(sch.DEPTH_TOPIC), rb.images(sch.DEPTH_TOPIC),
+                              strict=True):
+                n += int(np.count_nonzero(fa.array != fb.array))
+                total += fa.array.size
+            c.depth_pixels = n / max(total, 1)
+        if c.differing.get(sch.JOINT_STATES_TOPIC):
+            c.max_dq = float(np.abs(ra.joint_states().position
+                                    - rb.joint_states().position).max())
+    return c
+
+
 def doc_images(fixture: Path, out_dir: Path, t: float = 3.0) -> list[Path]:
     """Depth, RGB and label PNGs of the frame nearest ``t`` s of ``fixture``."""
     import matplotlib
@@ -75,7 +181,6 @@ def doc_images(fixture: Path, out_dir: Path, t: float = 3.0) -> list[Path]:
     import json
 
     import matplotlib.pyplot as plt
-    import numpy as np
 
     from hri_tools.atomic import atomic_path
     from hri_tools.logs import schemas as sch
@@ -147,10 +252,10 @@ def main(argv: list[str] | None = None) -> int:
     failed = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            new = make(name, Path(tmp))
-            same = messages(new) == messages(args.out / name)
-            failed += not same
-            print(f"{name}: {'same messages' if same else 'DIFFERENT'}")
+            c = compare(make(name, Path(tmp)), args.out / name)
+            ok = c.ok(name in CLOSED_LOOP)
+            failed += not ok
+            print(f"{name}: {c.summary()}" + ("" if c.same or ok else "  FAILED"))
     return 1 if failed else 0
 
 
