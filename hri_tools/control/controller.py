@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,7 +37,7 @@ from hri_tools.control.link_repulsion import LinkSegments
 from hri_tools.control.record import CycleRecord, RecordLayout
 from hri_tools.control.safety import first_non_finite
 from hri_tools.control.status import Status
-from hri_tools.control.tasks.base import Reference
+from hri_tools.control.tasks.base import CompiledReference, Reference
 from hri_tools.control.tasks.obstacle_switch import TrackingSwitch
 from hri_tools.control.tasks.position import gain_matrix
 from hri_tools.robot.chain import Chain
@@ -65,6 +66,24 @@ class ControllerOptions:
     velocity_limit_scale: float = 1.0
     near_limit_margin: float = 0.1
     switch_hysteresis: float = 0.0
+
+
+class CycleKernel(NamedTuple):
+    """A controller's compiled cycle, for loops that run many cycles in compiled code
+    (:mod:`hri_tools.replay.cycles`): the arguments of :func:`fused.sense` and
+    :func:`fused.act` (the state arrays are the controller's own, updated in place),
+    the reference's compiled form, the orientation setpoint and the §3.4 switch."""
+
+    sense: tuple  # sense's, from ``off`` on (also act's off, J6, f_r_raw, terms, params)
+    act: tuple  # act's others: (m, f_r_prev, w_prev, first, K_p, K_o, limits)
+    reference: CompiledReference
+    q_d: Array
+    tracking: bool
+    switching: bool
+    regulating: bool
+    rho: float
+    hysteresis: float
+    tau: float
 
 
 def _terms_mask(terms: Terms, nearest: bool) -> int:
@@ -176,6 +195,33 @@ class Controller:
     def switches(self) -> list:
         """The tracking/regulation switch events so far."""
         return self.switch.switches
+
+    def kernel(self) -> CycleKernel | None:
+        """The next cycles' compiled form (:class:`CycleKernel`), or None when the next
+        cycle must run in :meth:`step`: stopped, before the first cycle (the held
+        orientation), or a reference with no compiled form."""
+        ref = self.reference.compiled()
+        if self.stopped or self._q_hold is None or ref is None:
+            return None
+        fixed, axes, prismatic = self._kin
+        links = self.links
+        sense = (self._off, self._J6, self._f_r_raw, fixed, axes, prismatic, self._tip_anchor,
+                 self._tip_offset, links._anchors, links._offsets, links.eta_lim,
+                 links.n_active, self._terms_mask, self._params)
+        act = (self.m, self._f_r_prev, self._w_prev, self._first, self._K_p, self._K_o,
+               self._limits)
+        tracking = bool(self.reference.tracking)
+        switching = tracking and self.terms.task_switch
+        q_d = _vec(ref.q_d if ref.q_d is not None else self._q_hold, 4)
+        sw = self.switch
+        return CycleKernel(sense, act, ref, q_d, tracking, switching,
+                           switching and sw.regulating, sw.rho, sw.hysteresis, sw.tau)
+
+    def after_kernel(self, tau: float, last_tau: float) -> None:
+        """Catch up after compiled cycles: the reference clock is now ``tau``; the
+        last setpoint was taken at ``last_tau``."""
+        self.switch.tau = tau
+        self.reference.after_compiled(last_tau)
 
     # ------------------------------------------------------------------ inputs
     def _inputs(self, theta: ArrayLike, obstacles: ArrayLike | None,

@@ -142,7 +142,11 @@ def stack(records: Sequence[CycleRecord]) -> dict[str, np.ndarray]:
     layout = records[0].layout
     if any(r.layout != layout for r in records):
         raise ValueError("stack: records of different layouts (joints, segments)")
-    rows = np.stack([r.row for r in records])
+    return _columns(np.stack([r.row for r in records]), layout,
+                    np.array([r.message for r in records], dtype=object))
+
+
+def _columns(rows: Array, layout: RecordLayout, messages: np.ndarray) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for name in FIELDS[:-1]:
         col = rows[:, layout.slices[name]]
@@ -151,5 +155,46 @@ def stack(records: Sequence[CycleRecord]) -> dict[str, np.ndarray]:
         elif name in _BOOLS:
             col = col.astype(bool)
         out[name] = np.ascontiguousarray(col)
-    out["message"] = np.array([r.message for r in records], dtype=object)
+    out["message"] = messages
     return out
+
+
+class RecordLog:
+    """A run's records in cycle order: single records (:meth:`append`) and blocks
+    of rows from compiled cycles (:meth:`extend`, no message)."""
+
+    def __init__(self, layout: RecordLayout) -> None:
+        self.layout = layout
+        self._blocks: list[Array] = []
+        self._messages: dict[int, str] = {}
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def append(self, record: CycleRecord) -> None:
+        """One cycle's record."""
+        if record.layout != self.layout:
+            raise ValueError("RecordLog: a record of another layout (joints, segments)")
+        if record.message:
+            self._messages[self._n] = record.message
+        self._blocks.append(record.row.reshape(1, -1))
+        self._n += 1
+
+    def extend(self, rows: Array) -> None:
+        """Rows (K, layout.size) of K cycles, in order."""
+        if rows.ndim != 2 or rows.shape[1] != self.layout.size:
+            raise ValueError(f"RecordLog: rows of shape {rows.shape}, expected "
+                             f"(K, {self.layout.size})")
+        rows.flags.writeable = False
+        self._blocks.append(rows)
+        self._n += rows.shape[0]
+
+    def stacked(self) -> dict[str, np.ndarray]:
+        """The records as :func:`stack` gives them."""
+        if not self._n:
+            return stack([])
+        messages = np.full(self._n, "", dtype=object)
+        for i, m in self._messages.items():
+            messages[i] = m
+        return _columns(np.concatenate(self._blocks), self.layout, messages)

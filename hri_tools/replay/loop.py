@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from hri_tools.control import Controller, CycleRecord
+from hri_tools.control import Controller
+from hri_tools.control.record import RecordLog
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.replay.perception import FrameCloud, Perception
 
@@ -44,7 +45,7 @@ class ClosedLoop:
         self.chain = controller.chain.name
         self.obstacles: Array = np.zeros((0, 3))
         self.last_cloud: FrameCloud | None = None
-        self.records: list[CycleRecord] = []
+        self.records = RecordLog(controller.layout)
         self.frames = FrameLog()
 
     def see(self, t: float, depth_mm: NDArray[np.uint16], camera: PinholeCamera, T_bd: Array,

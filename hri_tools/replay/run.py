@@ -3,7 +3,8 @@
 For each depth frame (30 Hz) the obstacle cloud (robot removed, out-of-reach
 points dropped, voxel-downsampled; :mod:`perception`) replaces the held one;
 between frames the controller runs at the plant rate (500 Hz) on the pybullet
-stand-in. The replay starts at the logged configuration at ``start`` and runs
+stand-in (the cycles between two events in one compiled loop, :mod:`cycles`). The
+replay starts at the logged configuration at ``start`` and runs
 to the last joint state (or ``end``). A frame is processed at the first plant
 period at or after its stamp; a frame whose joint state is missing within the
 tolerance is skipped and counted, never matched to a far sample.
@@ -25,7 +26,6 @@ from numpy.typing import NDArray
 
 from hri_tools.config import Config
 from hri_tools.control import Controller, Terms
-from hri_tools.control.record import stack
 from hri_tools.errors import InputError
 from hri_tools.filtering.logrun import Extrinsics, log_extrinsics, log_frames
 from hri_tools.logs import DEFAULT_TOLERANCE_NS, LogReader, schemas
@@ -33,9 +33,11 @@ from hri_tools.logs.errors import LogFormatError
 from hri_tools.logs.frames import JOINT_MARGIN_NS
 from hri_tools.logs.interpolate import JointMatch
 from hri_tools.replay import tasks
+from hri_tools.replay.cycles import CompiledCycles
 from hri_tools.replay.loop import ClosedLoop, FrameLog
 from hri_tools.replay.perception import REMOVE_AT, Perception
 from hri_tools.robot import RobotModel, load_robot
+from hri_tools.sensing.parallel import kernel_threads
 
 Array = NDArray[np.float64]
 TRUTH_EVERY = 25  # ground-truth distances every 25 plant periods (20 Hz at 500 Hz)
@@ -171,8 +173,11 @@ def _json_list(text: str) -> list[str]:
 
 def replay_log(path: str | Path, config: Config | None = None,
                options: ReplayOptions | None = None, progress: Progress | None = None,
-               keep_clouds: bool = False) -> ReplayRun:
-    """Replay the log at ``path`` (see the module docstring)."""
+               keep_clouds: bool = False, compiled: bool = True) -> ReplayRun:
+    """Replay the log at ``path`` (see the module docstring).
+
+    The control cycles between events run compiled (:mod:`cycles`), to the same
+    bits as in Python; ``compiled`` False runs every cycle in Python."""
     cfg = config if config is not None else Config()
     opt = options if options is not None else ReplayOptions()
     path = Path(path)
@@ -239,13 +244,19 @@ def replay_log(path: str | Path, config: Config | None = None,
         truth_robot: list[float] = []
         truth_chain: list[float] = []
         chain_links = set(chain.link_names)
-        steps = (end_ns - start_ns) // plant.dt_ns
+        steps = int((end_ns - start_ns) // plant.dt_ns)
+        fast = CompiledCycles(loop, plant) if compiled else None
+        # the filter's thread count for the whole loop (not set and reset every frame)
+        es.enter_context(kernel_threads(perception.filter.threads))
         clock = time.perf_counter
+        # wall s per stage; "control" is the controller and the plant's step (one
+        # compiled loop between events)
         wall = {"setup": clock() - t_setup, "log": 0.0, "perception": 0.0, "control": 0.0,
-                "plant": 0.0, "ground_truth": 0.0}
-        for k in range(int(steps)):
+                "ground_truth": 0.0}
+        k = 0
+        python_next = True  # the first cycle (and any cycle the compiled loop leaves)
+        while k < steps:
             t_ns = plant.t_ns
-            q = plant.q()
             while pending is not None and pending.stamp_ns <= t_ns:
                 c0 = clock()
                 if pending.skipped:
@@ -254,7 +265,7 @@ def replay_log(path: str | Path, config: Config | None = None,
                     assert pending.T_bd is not None
                     c1 = clock()
                     cloud = loop.see(pending.stamp_ns / 1e9, pending.depth_mm, camera,
-                                     pending.T_bd, pending.q, q, keep_clouds)
+                                     pending.T_bd, pending.q, plant.q(), keep_clouds)
                     wall["perception"] += clock() - c1
                     c0 += clock() - c1
                     if keep_clouds:
@@ -272,21 +283,40 @@ def replay_log(path: str | Path, config: Config | None = None,
                 truth_robot.append(float(d.d.min()) if d.d.size else np.inf)
                 truth_chain.append(float(d.d[rows].min()) if rows else np.inf)
                 wall["ground_truth"] += clock() - c0
-            qs.append(q)  # plant.q() is a copy
+            if fast is not None and not python_next:
+                # the cycles up to the next frame, truth sample or the end, compiled
+                n = steps - k
+                if pending is not None:
+                    n = min(n, -(-(pending.stamp_ns - t_ns) // plant.dt_ns))
+                if scene is not None and scene.obstacles:
+                    n = min(n, TRUTH_EVERY - k % TRUTH_EVERY)
+                c0 = clock()
+                block = fast.run(n)
+                wall["control"] += clock() - c0
+                if len(block):
+                    qs.append(block)
+                    k += len(block)
+                    python_next = len(block) < n
+                    continue
+                # none ran: this cycle runs in Python, below
+            q = plant.q()
+            qs.append(q[None])  # plant.q() is a copy
             c0 = clock()
             command = loop.command(plant.t, q)
-            c1 = clock()
-            wall["control"] += c1 - c0
+            k += 1
+            python_next = False
             if ctl.stopped:
+                wall["control"] += clock() - c0
                 break
             plant.step(command)
-            wall["plant"] += clock() - c1
+            wall["control"] += clock() - c0
         ref = ctl.reference
         return ReplayRun(
             log=str(path), label="with avoidance" if opt.avoidance else "without avoidance",
             options=opt, task=task, terms=terms, chain=chain_name,
             extrinsics=f"{ext.source}: {ext.detail}", dt=plant.dt, t0=start_ns / 1e9,
-            records=stack(loop.records), q=np.array(qs), frames=loop.frames,
+            records=loop.records.stacked(),
+            q=np.concatenate(qs) if qs else np.zeros((0, model.n)), frames=loop.frames,
             skipped=skipped, truth_t=np.array(truth_t), truth_min_robot=np.array(truth_robot),
             truth_min_chain=np.array(truth_chain), segment_names=ctl.links.names,
             segment_radii=ctl.links.radii.copy(),

@@ -58,6 +58,19 @@ class StepInfo(NamedTuple):
     stopped: tuple[str, ...]
 
 
+class ClosedFormStep(NamedTuple):
+    """The plant's closed-form step for compiled loops (the arguments of
+    :func:`plant_kernels._step_chain` but the command and the state): limits (15),
+    dt, α and whether the plant is kinematic."""
+
+    lower: Array
+    upper: Array
+    vmax: Array
+    dt: float
+    alpha: float
+    kinematic: bool
+
+
 @dataclass(frozen=True)
 class Distances:
     """Ground-truth distances (m) from each robot link with collision geometry
@@ -326,6 +339,27 @@ class Plant:
         stopped = (tuple(self.model.joint_names[i] for i in np.flatnonzero(cut | hit))
                    if either else ())
         return StepInfo(u_cmd, scale, stopped)
+
+    def closed_form(self) -> ClosedFormStep | None:
+        """The closed-form step, for a compiled loop that steps the state itself
+        (:meth:`state` in, :meth:`set_state` out), or None when pybullet's dynamics
+        integrate the state."""
+        if not self._lazy:
+            return None
+        return ClosedFormStep(self._lower, self._upper, self._vmax, self.dt, self.alpha,
+                              self.mode == "kinematic")
+
+    def state(self) -> tuple[Array, Array]:
+        """Copies of (θ, θ̇) (15 each)."""
+        return self._q.copy(), self._qdot.copy()
+
+    def set_state(self, q: Array, qdot: Array, steps: int) -> None:
+        """The state after ``steps`` closed-form periods run elsewhere (:meth:`closed_form`)."""
+        if not self._lazy:
+            raise SimError("set_state: pybullet's dynamics integrate this plant's state")
+        self._q, self._qdot = q, qdot
+        self._dirty = True
+        self.steps += int(steps)
 
     # ------------------------------------------------------------------ distances
     def closest_distances(self, max_distance: float = 5.0) -> Distances:

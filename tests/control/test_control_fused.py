@@ -35,7 +35,7 @@ from hri_tools.control import (
 )
 from hri_tools.control.joint_limit_weight import near_limit
 from hri_tools.control.quaternion_kernels import quat_from_rotation, quat_orientation_error
-from hri_tools.control.record import FIELDS
+from hri_tools.control.record import FIELDS, CycleRecord
 from hri_tools.control.status import Status
 from hri_tools.geometry import quaternion as quat
 
@@ -250,3 +250,24 @@ def test_records_are_read_only_rows_and_stack_by_field(chain, segments, q0):
     back = pickle.loads(pickle.dumps(r))
     np.testing.assert_array_equal(back.row, r.row)
     assert back.message == r.message and not back.row.flags.writeable
+
+
+def test_record_log_stacks_single_records_and_blocks_in_order(chain, segments, q0):
+    from hri_tools.control.record import RecordLog
+
+    ctl = Controller(chain, segments, _reference("waypoints"), ControllerConfig(task="pose"))
+    recs = [ctl.step(q0, np.array([[1.0, 0.6, 1.3]]), k * 0.002, 0.002)[1] for k in range(6)]
+    log = RecordLog(ctl.layout)
+    log.append(recs[0])
+    log.extend(np.stack([r.row for r in recs[1:4]]))
+    log.append(CycleRecord(recs[4].row.copy(), ctl.layout, "stopped here"))
+    log.extend(recs[5].row.reshape(1, -1).copy())
+    assert len(log) == 6
+    S, R = log.stacked(), stack(recs)
+    for name in FIELDS[:-1]:
+        np.testing.assert_array_equal(S[name], R[name], err_msg=name)
+        assert S[name].dtype == R[name].dtype
+    assert list(S["message"]) == ["", "", "", "", "stopped here", ""]
+    with pytest.raises(ValueError):
+        log.extend(np.zeros((2, ctl.layout.size + 1)))
+    assert RecordLog(ctl.layout).stacked()["u"].shape == (0,)

@@ -113,3 +113,37 @@ def test_tracking_switch_pauses_the_clock():
     hyst.update(0.5, 0.0)
     assert hyst.update(0.62, 0.1)  # still within ρ + hysteresis
     assert not hyst.update(0.66, 0.2)
+
+
+def test_setpoint_kernel_leaves_a_possible_waypoint_switch_to_python():
+    from hri_tools.control.tasks.setpoint_kernel import setpoint_kernel
+
+    wp = Waypoints(np.array([[0.5, 0.0, 1.0], [0.5, 0.2, 1.0]]), tol=0.01)
+    ref = wp.compiled()
+    p_d, v = np.empty(3), np.empty(3)
+    far = np.array([0.5, 0.0, 1.1])
+    assert setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, far,
+                           p_d, v)
+    np.testing.assert_array_equal(p_d, wp.points[0])
+    assert not v.any()
+    near = np.array([0.5, 0.0, 1.0 + 0.01 * (1 + 1e-12)])  # not reached, but within the margin
+    assert not setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, near,
+                               p_d, v)
+    c = Circle([0.0, 0.0, 1.0], 0.1, [1.0, 0.0, 0.0], 4.0, laps=1.0)
+    ref = c.compiled()
+    for tau in (0.0, 1.3, 4.0, 5.0):  # the last two: after the lap, held
+        assert setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, tau,
+                               far, p_d, v)
+        p, pv = c.point(tau)
+        np.testing.assert_array_equal(p_d, p)
+        np.testing.assert_array_equal(v, pv)
+    assert not pv.any()
+
+
+def test_switch_mode_has_the_hysteresis_of_3_4():
+    from hri_tools.control.tasks.obstacle_switch import switch_mode
+
+    assert switch_mode(False, 0.19, 0.2, 0.05) and not switch_mode(False, 0.2, 0.2, 0.05)
+    assert switch_mode(True, 0.24, 0.2, 0.05) and not switch_mode(True, 0.25, 0.2, 0.05)
+    assert not switch_mode(False, float("nan"), 0.2, 0.0)
+    assert switch_mode(True, float("nan"), 0.2, 0.0)  # no evidence: stays regulating

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hri_tools.sim.errors import CommandError
+from hri_tools.sim.errors import CommandError, SimError
 from hri_tools.sim.obstacles import make_body
 from hri_tools.sim.plant import Plant
 from hri_tools.sim.plant_kernels import limit_command
@@ -194,3 +194,23 @@ def test_chain_command_equals_the_full_vector(robot, mode, rng):
         a.step(("arm_left", np.full(len(idx), np.inf)))
     a.close()
     b.close()
+
+
+def test_closed_form_state_round_trip(robot, q0):
+    """What a compiled loop reads (state, closed_form) and writes back (set_state)."""
+    plant = Plant("inner_loop", dynamics="analytic")
+    plant.reset(q0)
+    step = plant.closed_form()
+    assert step is not None and step.alpha == plant.alpha and not step.kinematic
+    q, qd = plant.state()
+    q[0] += 0.01  # a copy: the plant is unchanged
+    assert plant.q()[0] == q0[0]
+    plant.set_state(q, qd + 0.5, 3)
+    assert plant.q()[0] == q0[0] + 0.01 and plant.qdot()[0] == 0.5 and plant.steps == 3
+    assert plant.t_ns == 3 * plant.dt_ns
+    plant.close()
+    dyn = Plant("inner_loop", dynamics="pybullet")
+    assert dyn.closed_form() is None
+    with pytest.raises(SimError, match="pybullet"):
+        dyn.set_state(q, qd, 1)
+    dyn.close()

@@ -22,6 +22,23 @@ class Setpoint(NamedTuple):
     w_d: Array | None = None
 
 
+# kinds of :class:`CompiledReference`
+REF_REGULATION, REF_WAYPOINTS, REF_CIRCLE = 0, 1, 2
+
+
+class CompiledReference(NamedTuple):
+    """A reference in the form the compiled cycles read
+    (:mod:`hri_tools.control.tasks.setpoint_kernel`): its kind, its numbers, its
+    points (W, 3) and the current point's index."""
+
+    kind: int
+    values: Array
+    points: Array
+    index: int
+    done: bool
+    q_d: Array | None
+
+
 class Reference(ABC):
     """A task reference sampled once per control cycle.
 
@@ -44,3 +61,11 @@ class Reference(ABC):
     def done(self) -> bool:
         """True once the task is complete (never, for an open-ended reference)."""
         return False
+
+    def compiled(self) -> CompiledReference | None:
+        """This reference for the compiled cycles, or None (it runs in Python only)."""
+        return None
+
+    def after_compiled(self, tau: float) -> None:  # noqa: B027 - optional hook
+        """Catch up after compiled cycles whose last setpoint was at reference time
+        ``tau`` (they never change the reference's state otherwise)."""

@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
 from hri_tools.control.errors import ControlInputError
-from hri_tools.control.tasks.base import Array, Reference, Setpoint
+from hri_tools.control.tasks.base import REF_CIRCLE, Array, CompiledReference, Reference, Setpoint
 from hri_tools.control.tasks.regulation import _quat, _vec3
 
 
@@ -53,27 +54,24 @@ class Circle(Reference):
         self.laps = None if laps is None else float(laps)
         self.q_d = _quat(q_d, "circle q_d")
         self._tau = 0.0
-        # centre and plane axes as floats: point() runs every cycle
-        self._vectors = (tuple(self.center.tolist()), tuple(self.e1.tolist()),
-                         tuple(self.e2.tolist()))
+        # (c, e₁, e₂, R, T, φ₀, end of the last lap or inf): circle_point's input
+        end = math.inf if self.laps is None else self.laps * self.period
+        self._values = np.array([*self.center, *self.e1, *self.e2, self.radius,
+                                 self.period, self.phase, end])
 
     def point(self, tau: float) -> tuple[Array, Array]:
         """p_d(τ) and ṗ_d(τ) (ṗ_d = 0 after the last lap)."""
-        end = None if self.laps is None else self.laps * self.period
-        moving = end is None or tau < end
-        tt = tau if moving else end
-        w = 2.0 * math.pi / self.period
-        phi = self.phase + w * tt
-        c, s = math.cos(phi), math.sin(phi)
-        r = self.radius
-        (cx, cy, cz), (ax, ay, az), (bx, by, bz) = self._vectors
-        p = np.array([cx + r * (c * ax + s * bx), cy + r * (c * ay + s * by),
-                      cz + r * (c * az + s * bz)])
-        if not moving:
-            return p, np.zeros(3)
-        rw = r * w
-        return p, np.array([rw * (-s * ax + c * bx), rw * (-s * ay + c * by),
-                            rw * (-s * az + c * bz)])
+        p, v = np.empty(3), np.empty(3)
+        circle_point(self._values, float(tau), p, v)
+        return p, v
+
+    def compiled(self) -> CompiledReference:
+        """The circle for the compiled cycles."""
+        return CompiledReference(REF_CIRCLE, self._values, np.zeros((1, 3)), -1, False, self.q_d)
+
+    def after_compiled(self, tau: float) -> None:
+        """The last setpoint's reference time (for :attr:`done`)."""
+        self._tau = tau
 
     @property
     def done(self) -> bool:
@@ -85,3 +83,27 @@ class Circle(Reference):
         self._tau = tau
         p_d, v_d = self.point(tau)
         return Setpoint(p_d, v_d, self.q_d, None)
+
+
+@njit(cache=True)
+def circle_point(values: Array, tau: float, p: Array, v: Array) -> None:
+    """p_d(τ) = c + R (cos φ e₁ + sin φ e₂), φ = φ₀ + 2π τ/T, into ``p`` and its
+    derivative ṗ_d into ``v`` (0, the point held, once τ ≥ the end of the last lap);
+    ``values`` = (c, e₁, e₂, R, T, φ₀, end)."""
+    end = values[12]
+    moving = tau < end
+    tt = tau if moving else end
+    w = 2.0 * math.pi / values[10]
+    phi = values[11] + w * tt
+    c = math.cos(phi)
+    s = math.sin(phi)
+    r = values[9]
+    for i in range(3):
+        p[i] = values[i] + r * (c * values[3 + i] + s * values[6 + i])
+    if not moving:
+        for i in range(3):
+            v[i] = 0.0
+        return
+    rw = r * w
+    for i in range(3):
+        v[i] = rw * (-s * values[3 + i] + c * values[6 + i])

@@ -10,7 +10,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from numba import njit
+
 from hri_tools.control.errors import ControlInputError
+
+
+@njit(cache=True)
+def switch_mode(regulating: bool, distance: float, rho: float, hysteresis: float) -> bool:
+    """The mode after a cycle at EE-obstacle ``distance``: regulation starts when
+    d < ρ and ends when d ≥ ρ + ``hysteresis`` (§3.4); True = regulating."""
+    if not regulating:
+        return distance < rho
+    return not distance >= rho + hysteresis
 
 
 @dataclass(frozen=True)
@@ -46,12 +57,10 @@ class TrackingSwitch:
 
     def update(self, distance: float, t: float) -> bool:
         """Decide this cycle's mode from the EE-obstacle distance; True = regulating."""
-        if not self.regulating and distance < self.rho:
-            self.regulating = True
-            self.switches.append(SwitchEvent(t, self.tau, True, float(distance)))
-        elif self.regulating and distance >= self.rho + self.hysteresis:
-            self.regulating = False
-            self.switches.append(SwitchEvent(t, self.tau, False, float(distance)))
+        mode = bool(switch_mode(self.regulating, float(distance), self.rho, self.hysteresis))
+        if mode != self.regulating:
+            self.regulating = mode
+            self.switches.append(SwitchEvent(t, self.tau, mode, float(distance)))
         return self.regulating
 
     def tick(self, dt: float) -> None:

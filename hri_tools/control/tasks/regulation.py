@@ -6,7 +6,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hri_tools.control.errors import ControlInputError
-from hri_tools.control.tasks.base import Array, Reference, Setpoint
+from hri_tools.control.tasks.base import (
+    REF_REGULATION,
+    Array,
+    CompiledReference,
+    Reference,
+    Setpoint,
+)
 
 
 def _vec3(v: ArrayLike, what: str) -> Array:
@@ -39,3 +45,8 @@ class Regulation(Reference):
     def setpoint(self, tau: float, p: Array, quat: Array, t: float) -> Setpoint:
         """The constant setpoint."""
         return self._sp
+
+    def compiled(self) -> CompiledReference:
+        """The setpoint for the compiled cycles."""
+        return CompiledReference(REF_REGULATION, np.zeros(0), self.p_d.reshape(1, 3), 0, False,
+                                 self.q_d)

@@ -13,7 +13,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hri_tools.control.errors import ControlInputError
-from hri_tools.control.tasks.base import Array, Reference, Setpoint
+from hri_tools.control.tasks.base import (
+    REF_WAYPOINTS,
+    Array,
+    CompiledReference,
+    Reference,
+    Setpoint,
+)
 from hri_tools.control.tasks.regulation import _quat
 
 
@@ -69,3 +75,13 @@ class Waypoints(Reference):
                 else:
                     self._done = True
         return Setpoint(self.points[self.index], np.zeros(3), self.q_d, None)
+
+    def compiled(self) -> CompiledReference:
+        """The waypoints for the compiled cycles (``values`` = (tol,)): they regulate
+        the current point and leave every switch to :meth:`setpoint`."""
+        return CompiledReference(REF_WAYPOINTS, np.array([self.tol]), self.points, self.index,
+                                 self._done, self.q_d)
+
+    def after_compiled(self, tau: float) -> None:
+        """No switch happened in the compiled cycles."""
+        self.switched = False
