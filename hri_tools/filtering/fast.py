@@ -180,9 +180,11 @@ class TileJob:
 
 def tile_job(shapes: ShapeSet, enlarged: ShapeSet | None, workspace: Workspace | None,
              camera: PinholeCamera, T_bd: Array, zmin: float = MIN_RANGE,
-             zmax: float = MAX_RANGE, min_height: float = 0.0) -> TileJob:
+             zmax: float = MAX_RANGE, min_height: float = 0.0,
+             T_db: Array | None = None) -> TileJob:
     """Removal by ``shapes``, then the §4.3.3 crop by the workspace and ``enlarged``
-    (None: no crop), then the floor crop below ``min_height`` (≤ 0: none).
+    (None: no crop), then the floor crop below ``min_height`` (≤ 0: none);
+    ``T_db``: ``T_bd`` inverted, when the caller has it.
 
     Points farther than R + :data:`BALL_SLACK` from the workspace centre are dropped
     first, when the shapes stay inside the ball (they do for the filter's own
@@ -193,7 +195,7 @@ def tile_job(shapes: ShapeSet, enlarged: ShapeSet | None, workspace: Workspace |
     ws = workspace if crop else None
     wc = np.zeros(3) if ws is None else np.asarray(ws.centre, dtype=float)
     wr2 = np.inf if ws is None else ws.radius * ws.radius
-    T_db = invert(T_bd)
+    T_db = invert(T_bd) if T_db is None else T_db
     r = packed(shapes, camera, T_bd, zmin, zmax, wc, T_db)
     c = packed(enlarged, camera, T_bd, zmin, zmax, wc, T_db) if enlarged is not None else r
     radius = float(np.sqrt(wr2))

@@ -11,7 +11,9 @@ Each candidate is then
 
 1. tested against the listed robot segments from the last to the first; the first
    that contains it labels it with its code (so the highest-index segment
-   containing the point owns it, as in :func:`reference.owner_segment`);
+   containing the point owns it, as in :func:`reference.owner_segment`). From a
+   depth image no label is written, so any segment that contains it will do: the
+   one that held the last robot point is tried first;
 2. otherwise dropped (``outside``) when it is outside the workspace ball, outside
    every listed enlarged segment, or lower than the floor height.
 
@@ -150,6 +152,25 @@ def _tile_segments(segwin, box, v0, v1, u0, u1, bb, lst):
     return m
 
 
+@njit(inline="always")
+def _dist2(x, y, z, cx, cy, cz):
+    dx = x - cx
+    dy = y - cy
+    dz = z - cz
+    return dx * dx + dy * dy + dz * dz
+
+
+@njit(inline="always")
+def _push(buf, pix, out_ball, n, x, y, z, p, ob):
+    """Append a candidate point (its flat pixel index ``p``) to the tile's buffers."""
+    buf[n, 0] = x
+    buf[n, 1] = y
+    buf[n, 2] = z
+    pix[n] = p
+    out_ball[n] = ob
+    return n + 1
+
+
 @njit(parallel=True, cache=True)
 def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
           points, labels, status, use_status, candidate, outside, codes,
@@ -179,6 +200,7 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
     r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
     r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
     t0, t1, t2 = t[0], t[1], t[2]
+    wc0, wc1, wc2 = wc[0], wc[1], wc[2]
     for ty in prange(nty):
         r_lst = np.empty(nseg, dtype=np.int64)
         c_lst = np.empty(nseg, dtype=np.int64)
@@ -193,15 +215,13 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
         v1 = min(v0 + tile, h)
         for u0 in range(0, w, tile):
             u1 = min(u0 + tile, w)
-            # 1. the tile's candidate points and their box
+            # 1. the tile's candidate points (one loop per source: the depth
+            # image's has no per-pixel switch), then their box
             n = 0
-            for i in range(3):
-                bb[0, i] = np.inf
-                bb[1, i] = -np.inf
-            for v in range(v0, v1):
-                yv = (v - cy) / fy
-                for u in range(u0, u1):
-                    if from_depth:
+            if from_depth:
+                for v in range(v0, v1):
+                    yv = (v - cy) / fy
+                    for u in range(u0, u1):
                         z = depth[v, u] * depth_scale
                         if not (z >= zmin and z <= zmax):
                             continue
@@ -210,38 +230,39 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
                         x = r00 * xd + r01 * yd + r02 * z + t0
                         y = r10 * xd + r11 * yd + r12 * z + t1
                         zz = r20 * xd + r21 * yd + r22 * z + t2
-                    else:
+                        ob = False
+                        if crop:
+                            d2 = _dist2(x, y, zz, wc0, wc1, wc2)
+                            ob = not d2 < wr2
+                            if ob and ball_first and d2 >= cull2:
+                                continue
+                        n = _push(buf, pix, out_ball, n, x, y, zz, v * w + u, ob)
+            else:
+                for v in range(v0, v1):
+                    for u in range(u0, u1):
                         if labels[v, u] != candidate:
                             continue
                         x = points[v, u, 0]
                         y = points[v, u, 1]
                         zz = points[v, u, 2]
-                    ob = False
-                    if crop:
-                        dx = x - wc[0]
-                        dy = y - wc[1]
-                        dz = zz - wc[2]
-                        d2 = dx * dx + dy * dy + dz * dz
-                        ob = status[v, u] == 3 if use_status and not from_depth \
-                            else not d2 < wr2
-                        if ob and ball_first and d2 >= cull2:
-                            if not from_depth:
+                        ob = False
+                        if crop:
+                            d2 = _dist2(x, y, zz, wc0, wc1, wc2)
+                            ob = status[v, u] == 3 if use_status else not d2 < wr2
+                            if ob and ball_first and d2 >= cull2:
                                 labels[v, u] = outside
-                            continue
-                    buf[n, 0] = x
-                    buf[n, 1] = y
-                    buf[n, 2] = zz
-                    pix[n] = v * w + u
-                    out_ball[n] = ob
-                    n += 1
-                    bb[0, 0] = min(bb[0, 0], x)
-                    bb[0, 1] = min(bb[0, 1], y)
-                    bb[0, 2] = min(bb[0, 2], zz)
-                    bb[1, 0] = max(bb[1, 0], x)
-                    bb[1, 1] = max(bb[1, 1], y)
-                    bb[1, 2] = max(bb[1, 2], zz)
+                                continue
+                        n = _push(buf, pix, out_ball, n, x, y, zz, v * w + u, ob)
             if n == 0:
                 continue
+            for i in range(3):
+                lo = np.inf
+                hi = -np.inf
+                for m in range(n):
+                    lo = min(lo, buf[m, i])
+                    hi = max(hi, buf[m, i])
+                bb[0, i] = lo
+                bb[1, i] = hi
             # 2. the segments that can hold them
             mr = _tile_segments(r_win, r_box, v0, v1, u0, u1, bb, r_lst)
             mc = _tile_segments(c_win, c_box, v0, v1, u0, u1, bb, c_lst) if crop else 0
@@ -254,11 +275,25 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
                 py = buf[i, 1]
                 pz = buf[i, 2]
                 res = -1  # kept
-                for j in range(mr - 1, -1, -1):
-                    k = r_lst[j]
-                    if _in_segment(method, px, py, pz, k, r_axis, r_prm, scale, offset, per):
-                        res = k
-                        break
+                if from_depth:
+                    # any segment will do (no label to write): the one that held the
+                    # last robot point is tried first
+                    for j in range(mr):
+                        k = r_lst[j]
+                        if _in_segment(method, px, py, pz, k, r_axis, r_prm, scale, offset,
+                                       per):
+                            res = k
+                            if j > 0:
+                                r_lst[j] = r_lst[0]
+                                r_lst[0] = k
+                            break
+                else:
+                    for j in range(mr - 1, -1, -1):
+                        k = r_lst[j]
+                        if _in_segment(method, px, py, pz, k, r_axis, r_prm, scale, offset,
+                                       per):
+                            res = k
+                            break
                 if res == -1 and crop:
                     if out_ball[i]:
                         res = -2

@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from hri_tools.filtering import fast
 from hri_tools.filtering import kernels as kern
 from hri_tools.geometry.camera import PinholeCamera
+from hri_tools.geometry.transforms import invert
 from hri_tools.sensing.cloud import check_inputs, depth_scale
 from hri_tools.sensing.parallel import kernel_threads
 
@@ -45,28 +46,37 @@ class ObstaclePoints:
 
 @njit(cache=True)
 def _gather(pts: Array, idx: NDArray[np.int64], counts: NDArray[np.int64], col: int,
-            band: int) -> tuple[Array, NDArray[np.int64]]:
-    """The points the kernel wrote per band (``counts[:, col]`` at ``b × band``), in
-    pixel order."""
+            width: int, tile: int) -> tuple[Array, NDArray[np.int64]]:
+    """The points the kernel wrote per band of ``tile`` rows (``counts[:, col]`` at
+    ``b × tile × width``), in pixel order: within a band the kernel goes tile by
+    tile, left to right, and row by row inside a tile, so a stable counting sort by
+    row puts them in pixel order."""
     n = 0
     for b in range(counts.shape[0]):
         n += counts[b, col]
-    out_idx = np.empty(n, dtype=np.int64)
-    src = np.empty(n, dtype=np.int64)
-    m = 0
-    for b in range(counts.shape[0]):
-        for i in range(counts[b, col]):
-            src[m] = b * band + i
-            out_idx[m] = idx[b * band + i]
-            m += 1
-    order = np.argsort(out_idx, kind="mergesort")
     out = np.empty((n, 3))
-    for m in range(n):
-        s = src[order[m]]
-        out[m, 0] = pts[s, 0]
-        out[m, 1] = pts[s, 1]
-        out[m, 2] = pts[s, 2]
-    return out, out_idx[order]
+    out_idx = np.empty(n, dtype=np.int64)
+    start = np.empty(tile + 1, dtype=np.int64)
+    base = 0
+    for b in range(counts.shape[0]):
+        c = counts[b, col]
+        s0 = b * tile * width
+        v0 = b * tile
+        start[:] = 0
+        for i in range(c):
+            start[idx[s0 + i] // width - v0 + 1] += 1
+        for r in range(tile):
+            start[r + 1] += start[r]
+        for i in range(c):
+            r = idx[s0 + i] // width - v0
+            m = base + start[r]
+            start[r] += 1
+            out[m, 0] = pts[s0 + i, 0]
+            out[m, 1] = pts[s0 + i, 1]
+            out[m, 2] = pts[s0 + i, 2]
+            out_idx[m] = idx[s0 + i]
+        base += c
+    return out, out_idx
 
 
 def _buffers(filt: RobotFilter, h: int, w: int, with_robot: bool
@@ -83,31 +93,42 @@ def _buffers(filt: RobotFilter, h: int, w: int, with_robot: bool
     return filt.obstacle_buffers[1]
 
 
+def _pose(filt: RobotFilter, T: Array, camera: PinholeCamera, w: int
+          ) -> tuple[Array, Array, Array, Array]:
+    """T_bd⁻¹, T_bd's rotation and translation, and x/z per image column ((u − c_x)/f_x),
+    kept on the filter while T_bd and the camera stay the same (a fixed camera: every
+    frame of a log)."""
+    key = (T.tobytes(), float(camera.cx), float(camera.fx), w)
+    if filt.pose_cache is None or filt.pose_cache[0] != key:
+        filt.pose_cache = (key, (invert(T), np.ascontiguousarray(T[:3, :3]),
+                                 np.ascontiguousarray(T[:3, 3]),
+                                 (np.arange(w) - float(camera.cx)) / float(camera.fx)))
+    return filt.pose_cache[1]
+
+
 def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
                     T_bd: ArrayLike, q: ArrayLike, with_robot: bool = False) -> ObstaclePoints:
     """The kept points of ``filt`` on one frame at ``q``, equal to
     ``filt(depth, camera, T_bd, q).kept_points()`` (module doc), on ``filt.threads``
     threads (bands of tile rows)."""
     d, T = check_inputs(depth, camera, T_bd)
+    h, w = d.shape
+    T_db, R, t, xcol = _pose(filt, T, camera, w)
     shapes = filt.shapes(q)
     enlarged = shapes.enlarged(filt.reach_margin) if filt.reach_margin is not None else None
     j = fast.tile_job(shapes, enlarged, filt.workspace, camera, T, filt.min_range,
-                      filt.max_range, filt.min_height)
+                      filt.max_range, filt.min_height, T_db)
     r, c = j.r, j.c
-    h, w = d.shape
     kept_pts, kept_idx, rob_pts, rob_idx, counts = _buffers(filt, h, w, with_robot)
-    xcol = (np.arange(w) - float(camera.cx)) / float(camera.fx)
     with kernel_threads(filt.threads):
-        kern.tiles(True, d, depth_scale(d), xcol, float(camera.fy), float(camera.cy),
-                   np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]),
+        kern.tiles(True, d, depth_scale(d), xcol, float(camera.fy), float(camera.cy), R, t,
                    float(filt.min_range), float(filt.max_range), fast.NO_CLOUD,
                    fast.NO_LABELS, fast.NO_STATUS, False, 0, 0, j.codes, r.method, r.scale,
                    r.offset, r.per, r.windows, r.boxes, r.axis, r.rows, j.crop, c.windows,
                    c.boxes, c.axis, c.rows, j.wc, j.wr2, j.ball_first, j.cull2, j.floor,
                    fast.TILE, with_robot, kept_pts, kept_idx, rob_pts, rob_idx, counts)
-    band = fast.TILE * w
-    pts, idx = _gather(kept_pts, kept_idx, counts, 0, band)
+    pts, idx = _gather(kept_pts, kept_idx, counts, 0, w, fast.TILE)
     n_robot = int(counts[:, 1].sum())
     if not with_robot:
         return ObstaclePoints(pts, idx, n_robot)
-    return ObstaclePoints(pts, idx, n_robot, *_gather(rob_pts, rob_idx, counts, 1, band))
+    return ObstaclePoints(pts, idx, n_robot, *_gather(rob_pts, rob_idx, counts, 1, w, fast.TILE))

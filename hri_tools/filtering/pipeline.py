@@ -89,6 +89,7 @@ class RobotFilter:
             raise FilterError(f"range gate [{min_range}, {max_range}] m is not valid")
         self._plan = SegmentPlan(model, self.padding, self.padding_per_link, self.table)
         self.obstacle_buffers: tuple | None = None  # :mod:`obstacles` output buffers
+        self.pose_cache: tuple | None = None  # :mod:`obstacles`: what T_bd and the camera give
         self.reach_margin = reach_margin
         self.min_height = float(min_height)
         self.min_range = float(min_range)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from hri_tools.filtering.segments import LinkSegments
@@ -70,18 +71,48 @@ class Spheres:
 
 def sphere_radius(length: Array, radius: Array, lam: int) -> Array:
     """r_s = sqrt((d/2)² + r_i²) with d = ℓ/λ, eq. (4.14)."""
-    d = length / lam
-    return np.sqrt((d / 2.0) ** 2 + radius**2)
+    ell = np.ascontiguousarray(length, dtype=float).reshape(-1)
+    r = np.broadcast_to(np.asarray(radius, dtype=float), ell.shape).copy()
+    out = np.empty(ell.shape[0])
+    _radii(ell, r, int(lam), out)
+    return out.reshape(np.shape(length)) if np.ndim(length) else out[0]
+
+
+@njit(cache=True)
+def _radii(length: Array, radius: Array, lam: int, out: Array) -> None:
+    """(4.14) into ``out``, per segment."""
+    for i in range(length.shape[0]):
+        d = length[i] / lam
+        h = d / 2.0
+        out[i] = np.sqrt(h * h + radius[i] * radius[i])
+
+
+@njit(cache=True)
+def _spheres(ends: Array, radius: Array, lam: int, centres: Array, radii: Array) -> None:
+    """Algorithm I for every segment: the λ + 1 centres (4.13) p_Ji + (k/λ)(p_Ji+1 − p_Ji)
+    and the radius (4.14) from ℓ = ‖p_Ji+1 − p_Ji‖ (rows of ``centres``, ``radii``)."""
+    n = lam + 1
+    length = np.empty(ends.shape[0])
+    for s in range(ends.shape[0]):
+        dx = ends[s, 1, 0] - ends[s, 0, 0]
+        dy = ends[s, 1, 1] - ends[s, 0, 1]
+        dz = ends[s, 1, 2] - ends[s, 0, 2]
+        length[s] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    r_s = np.empty(ends.shape[0])
+    _radii(length, radius, lam, r_s)
+    for s in range(ends.shape[0]):
+        for k in range(n):
+            f = k / lam
+            for i in range(3):
+                centres[s * n + k, i] = ends[s, 0, i] + f * (ends[s, 1, i] - ends[s, 0, i])
+            radii[s * n + k] = r_s[s]
 
 
 def build_spheres(segs: LinkSegments, lam: int = 5) -> Spheres:
     """Spheres of every segment, Algorithm I: centres (4.13) and radii (4.14)."""
-    p1 = segs.ends[:, 0]
-    p2 = segs.ends[:, 1]
-    r_s = sphere_radius(segs.lengths, segs.radii, lam)
-    k = np.arange(lam + 1) / lam
-    centres = p1[:, None, :] + k[None, :, None] * (p2 - p1)[:, None, :]
     n = len(segs)
-    return Spheres(np.ascontiguousarray(centres.reshape(-1, 3)),
-                   np.repeat(r_s, lam + 1), np.repeat(np.arange(n), lam + 1),
-                   segs.ends, segs.codes, lam)
+    ends = np.ascontiguousarray(segs.ends, dtype=float)
+    centres = np.empty((n * (lam + 1), 3))
+    radii = np.empty(n * (lam + 1))
+    _spheres(ends, np.ascontiguousarray(segs.radii, dtype=float), int(lam), centres, radii)
+    return Spheres(centres, radii, np.repeat(np.arange(n), lam + 1), segs.ends, segs.codes, lam)

@@ -63,37 +63,25 @@ def voxel_downsample(points: Array, voxel: float) -> Array:
 
 @njit(cache=True)
 def _sorted_rows(a: Array) -> Array:
-    """The rows of ``a`` (N, 3) in lexicographic order (x, then y, then z): the order
-    of ``np.lexsort((z, y, x))``, by a stable merge sort."""
+    """The rows of ``a`` (N, 3, finite) in lexicographic order (x, then y, then z),
+    the rows of ``a[np.lexsort((z, y, x))]``: sorted by x, then each run of equal x
+    by (y, z) (equal rows are interchangeable)."""
     n = a.shape[0]
-    idx = np.arange(n)
-    tmp = np.empty(n, dtype=np.int64)
-    width = 1
-    while width < n:
-        for lo in range(0, n, 2 * width):
-            mid = min(lo + width, n)
-            hi = min(lo + 2 * width, n)
-            i, j, k = lo, mid, lo
-            while i < mid and j < hi:
-                p, q = idx[i], idx[j]
-                if (a[q, 0] < a[p, 0] or (a[q, 0] == a[p, 0] and (
-                        a[q, 1] < a[p, 1] or (a[q, 1] == a[p, 1] and a[q, 2] < a[p, 2])))):
-                    tmp[k] = q
-                    j += 1
-                else:
-                    tmp[k] = p
-                    i += 1
-                k += 1
-            while i < mid:
-                tmp[k] = idx[i]
-                i += 1
-                k += 1
-            while j < hi:
-                tmp[k] = idx[j]
-                j += 1
-                k += 1
-        idx, tmp = tmp, idx
-        width *= 2
+    idx = np.argsort(a[:, 0])
+    i = 0
+    while i < n:
+        j = i + 1
+        while j < n and a[idx[j], 0] == a[idx[i], 0]:
+            j += 1
+        for k in range(i + 1, j):  # insertion sort of the run [i, j) by (y, z)
+            r = idx[k]
+            m = k
+            while m > i and (a[r, 1] < a[idx[m - 1], 1] or (
+                    a[r, 1] == a[idx[m - 1], 1] and a[r, 2] < a[idx[m - 1], 2])):
+                idx[m] = idx[m - 1]
+                m -= 1
+            idx[m] = r
+        i = j
     out = np.empty((n, 3))
     for r in range(n):
         out[r, 0] = a[idx[r], 0]
