@@ -12,6 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.config import Segment
@@ -35,10 +36,22 @@ class LinkSegments:
     @property
     def lengths(self) -> Array:
         """ℓ = ‖p_Ji+1 − p_Ji‖ per segment."""
-        return np.linalg.norm(self.ends[:, 1] - self.ends[:, 0], axis=1)
+        out = np.empty(len(self.names))
+        segment_lengths(np.ascontiguousarray(self.ends, dtype=float), out)
+        return out
 
     def __len__(self) -> int:
         return len(self.names)
+
+
+@njit(cache=True)
+def segment_lengths(ends: Array, out: Array) -> None:
+    """ℓ = ‖p_Ji+1 − p_Ji‖ of each segment (K, 2, 3) into ``out`` (K)."""
+    for s in range(ends.shape[0]):
+        dx = ends[s, 1, 0] - ends[s, 0, 0]
+        dy = ends[s, 1, 1] - ends[s, 0, 1]
+        dz = ends[s, 1, 2] - ends[s, 0, 2]
+        out[s] = np.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 def resolve_padding(names: tuple[str, ...], links: tuple[str, ...], padding: float,

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from hri_tools.filtering.segments import LinkSegments
+from hri_tools.filtering.segments import LinkSegments, segment_lengths
 
 Array = NDArray[np.float64]
 
@@ -70,12 +70,12 @@ class Spheres:
 
 
 def sphere_radius(length: Array, radius: Array, lam: int) -> Array:
-    """r_s = sqrt((d/2)² + r_i²) with d = ℓ/λ, eq. (4.14)."""
-    ell = np.ascontiguousarray(length, dtype=float).reshape(-1)
-    r = np.broadcast_to(np.asarray(radius, dtype=float), ell.shape).copy()
-    out = np.empty(ell.shape[0])
-    _radii(ell, r, int(lam), out)
-    return out.reshape(np.shape(length)) if np.ndim(length) else out[0]
+    """r_s = sqrt((d/2)² + r_i²) with d = ℓ/λ, eq. (4.14), per segment."""
+    ell = np.array(length, dtype=float)  # a C-contiguous copy, of any shape
+    out = np.empty_like(ell)
+    _radii(ell.reshape(-1), np.broadcast_to(np.asarray(radius, dtype=float), ell.shape)
+           .reshape(-1).copy(), int(lam), out.reshape(-1))
+    return out
 
 
 @njit(cache=True)
@@ -90,14 +90,10 @@ def _radii(length: Array, radius: Array, lam: int, out: Array) -> None:
 @njit(cache=True)
 def _spheres(ends: Array, radius: Array, lam: int, centres: Array, radii: Array) -> None:
     """Algorithm I for every segment: the λ + 1 centres (4.13) p_Ji + (k/λ)(p_Ji+1 − p_Ji)
-    and the radius (4.14) from ℓ = ‖p_Ji+1 − p_Ji‖ (rows of ``centres``, ``radii``)."""
+    and the radius (4.14) (rows of ``centres``, ``radii``)."""
     n = lam + 1
     length = np.empty(ends.shape[0])
-    for s in range(ends.shape[0]):
-        dx = ends[s, 1, 0] - ends[s, 0, 0]
-        dy = ends[s, 1, 1] - ends[s, 0, 1]
-        dz = ends[s, 1, 2] - ends[s, 0, 2]
-        length[s] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    segment_lengths(ends, length)
     r_s = np.empty(ends.shape[0])
     _radii(length, radius, lam, r_s)
     for s in range(ends.shape[0]):

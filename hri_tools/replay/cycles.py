@@ -122,7 +122,7 @@ class CompiledCycles:
         """Up to ``n`` cycles; returns the configurations (K, 15) before each command
         of the K ≤ n cycles run (K = 0 when the next cycle must run in Python)."""
         ctl = self.loop.controller
-        kernel = ctl.kernel() if self.step is not None and n > 0 else None
+        kernel = ctl.kernel() if n > 0 else None
         if kernel is None or self.step is None:
             return np.zeros((0, self.plant.model.n))
         P = np.ascontiguousarray(self.loop.obstacles, dtype=float).reshape(-1, 3)

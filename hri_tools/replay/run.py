@@ -245,7 +245,8 @@ def replay_log(path: str | Path, config: Config | None = None,
         truth_chain: list[float] = []
         chain_links = set(chain.link_names)
         steps = int((end_ns - start_ns) // plant.dt_ns)
-        fast = CompiledCycles(loop, plant) if compiled else None
+        # pybullet's dynamics cannot be stepped in compiled code: every cycle in Python
+        fast = CompiledCycles(loop, plant) if compiled and plant.closed_form() else None
         # the filter's thread count for the whole loop (not set and reset every frame)
         es.enter_context(kernel_threads(perception.filter.threads))
         clock = time.perf_counter
