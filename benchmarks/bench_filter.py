@@ -18,6 +18,12 @@ Rows, per resolution and method (all on the same frames, in one run):
 - peer: open3d RaycastingScene.compute_distance to the URDF's collision meshes placed
   at q, removing points within 2 cm of the robot's surface (the exact-geometry
   approach of mesh/body filters), on the same cloud.
+- isolated points: the neighbour count of the isolated-point filter
+  (``filtering.obstacles.neighbour_counts``, radius 8 cm, cap 3) on every valid
+  point of the frame (wall, floor, robot and person: the worst case, no removal
+  first); its "brute force" column is the exact reference, scipy's cKDTree
+  ``query_ball_point(return_length=True)`` on the same points (the counts must
+  be identical); recall: the share of non-robot points not rejected.
 Times are ms per frame (median and 95th percentile); Mpts/s counts every pixel of
 the frame. Recall/precision are against the ground-truth labels.
 """
@@ -39,6 +45,7 @@ from hri_tools.filtering import METHODS, RobotFilter
 from hri_tools.filtering import fast as fast_path
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.accuracy import score, total
+from hri_tools.filtering.obstacles import MIN_NEIGHBOURS, NEIGHBOUR_RADIUS, neighbour_counts
 from hri_tools.filtering.reference import label_reference, robot_codes
 from hri_tools.filtering.urdf_geometry import collision_geometry
 from hri_tools.geometry.camera import PinholeCamera
@@ -225,6 +232,43 @@ def _fast(f: RobotFilter, frames, cam, T, repeats: int) -> tuple[list[float], li
     return t_rm, t_pipe, labels
 
 
+def _isolated_rows(frames, cam: PinholeCamera, T, repeats: int, peer_frames: int,
+                   size: str) -> list[dict]:
+    """The row timing the isolated-point neighbour count: ours (removal_ms, also
+    pipeline_ms: the count is the whole stage) and its exact reference, scipy's
+    cKDTree (brute_ms, on the first ``peer_frames`` frames; counts must agree);
+    recall: the share of the non-robot points (scene and person) kept."""
+    from scipy.spatial import cKDTree
+
+    nan = float("nan")
+    clouds = [depth_to_cloud(d, cam, T) for d, _gt, _q in frames]
+    pts = [np.ascontiguousarray(c.points[c.valid], dtype=float) for c in clouds]
+    neighbour_counts(pts[0][:10], NEIGHBOUR_RADIUS, MIN_NEIGHBOURS)  # compile / load
+    ours, theirs, kept, scene = [], [], 0, 0
+    for k, (P, c, fr) in enumerate(zip(pts, clouds, frames, strict=True)):
+        got = _timed(lambda P=P: neighbour_counts(P, NEIGHBOUR_RADIUS, MIN_NEIGHBOURS),
+                     repeats, ours)
+        gt = fr[1][c.valid]
+        obstacle = (gt == 0) | (gt >= 1000)
+        kept += int((got[obstacle] >= MIN_NEIGHBOURS).sum())
+        scene += int(obstacle.sum())
+        if k < peer_frames:
+            def peer(P=P):
+                n = cKDTree(P).query_ball_point(P, NEIGHBOUR_RADIUS, return_length=True)
+                return np.minimum(n - 1, MIN_NEIGHBOURS)
+            if not np.array_equal(got, _timed(peer, 1, theirs)):
+                raise SystemExit("isolated-point count differs from scipy's cKDTree")
+    n_pts = float(np.mean([len(p) for p in pts]))
+    m, m95 = _stats(ours)
+    ref = _stats(theirs)[0]
+    return [dict(size=size, method=f"isolated points: neighbour grid, {n_pts:.0f} pts "
+                 "(reference: scipy cKDTree)", threads=1, removal_ms=m, removal_p95=m95,
+                 removal_mpts=n_pts / m / 1e3, brute_ms=ref, speedup=ref / m,
+                 pipeline_ms=m, pipeline_p95=m95, pipeline_mpts=n_pts / m / 1e3,
+                 pipeline_brute_ms=ref, recall=kept / scene if scene else nan, precision=nan,
+                 false_removal=nan)]
+
+
 def run(sizes: list[tuple[int, int]], n_frames: int, repeats: int, brute_frames: int,
         threads: list[int], seed: int = 0) -> list[dict]:
     """Rows of the table (see the module docstring)."""
@@ -268,6 +312,7 @@ def run(sizes: list[tuple[int, int]], n_frames: int, repeats: int, brute_frames:
                          brute_ms=nan, speedup=nan, pipeline_ms=nan, pipeline_p95=nan,
                          pipeline_mpts=nan, pipeline_brute_ms=nan, recall=acc.recall,
                          precision=acc.precision, false_removal=acc.false_removal_rate))
+        rows += _isolated_rows(frames, cam, T, repeats, max(brute_frames, 1), f"{w}x{h}")
     return rows
 
 

@@ -1,12 +1,16 @@
-"""Log I/O throughput: writing depth logs, and reading depth frames with interpolated joint
-states next to a bare ``mcap`` iteration over the same file, in the same run.
+"""Log I/O throughput: writing depth logs; reading them through the ``mcap`` library
+(the peer: its reader plus rosbags' CDR deserializer) and through hri's compiled
+chunk scan, on the same file in the same run.
 
-    .venv/bin/python benchmarks/bench_logs.py            # 300 frames 640x480
+    .venv/bin/python benchmarks/bench_logs.py            # 300 frames 640x480, 500 Hz joints
     .venv/bin/python benchmarks/bench_logs.py --smoke    # tiny, < 20 s
 
 Depth frames are synthetic Kinect-like images (a floor plane and boxes, axial noise
-σ_z(z) = 1.2 + 1.9 (z − 0.4)² mm, rounded to mm, 2 % holes); joint states at
-100 Hz beside 30 Hz frames. Each timing is the best of ``--repeat`` interleaved rounds.
+σ_z(z) = 1.2 + 1.9 (z − 0.4)² mm, rounded to mm, 2 % holes); 15-joint states at
+``--joint-hz`` (500 Hz by default) beside 30 Hz frames. Each timing is the best of
+``--repeat`` interleaved rounds. The read rows decide which path hri takes
+(docs/benchmarks.md, "read"): the compiled path is kept where it is >= 1.5x faster
+than the library + rosbags row of the same work.
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ from hri_tools.geometry import PinholeCamera
 from hri_tools.logs import LogReader, LogWriter
 
 NAMES = [f"joint_{i}" for i in range(15)]
+DEPTH = "/camera/depth/image_raw"
+JOINTS = "/joint_states"
+FRAME_NS = 33_333_333
 
 
 def synthetic_depth(n: int, h: int, w: int, seed: int = 0) -> list[np.ndarray]:
@@ -46,44 +53,81 @@ def synthetic_depth(n: int, h: int, w: int, seed: int = 0) -> list[np.ndarray]:
     return frames
 
 
-def write_log(path: Path, frames: list[np.ndarray], n: int, **kw: object) -> float:
-    """Write ``n`` frames (cycling ``frames``) with joint states; returns seconds."""
+def write_log(path: Path, frames: list[np.ndarray], n: int, joint_hz: int = 500,
+              **kw: object) -> float:
+    """Write ``n`` frames at 30 Hz (cycling ``frames``) with joint states at ``joint_hz``
+    from before the first frame to after the last; returns seconds."""
     h, w = frames[0].shape
     cam = PinholeCamera(w, h, 575.8 * w / 640, 575.8 * h / 480, (w - 1) / 2, (h - 1) / 2)
     q = np.zeros(15)
+    dt_j = 1_000_000_000 // joint_hz
     t0 = time.perf_counter()
     with LogWriter(path, {"source": "benchmark"}, **kw) as wr:  # type: ignore[arg-type]
         wr.write_camera_info(0, cam, "camera_depth_optical_frame", "/camera/depth/camera_info")
+        tj = 0
         for k in range(n):
-            t = k * 33_333_333
-            for j in range(3 if k else 4):
-                tj = t + (j - (0 if k else 1)) * 10_000_000
-                if tj >= 0:
-                    q[:] = np.sin(tj * 1e-9 + np.arange(15))
-                    wr.write_joint_state(tj, NAMES, q)
+            t = 10_000_000 + k * FRAME_NS
+            while tj <= t:
+                q[:] = np.sin(tj * 1e-9 + np.arange(15))
+                wr.write_joint_state(tj, NAMES, q)
+                tj += dt_j
             wr.write_depth(t, frames[k % len(frames)])
-        wr.write_joint_state(n * 33_333_333, NAMES, q)
+        for _ in range(3):
+            wr.write_joint_state(tj, NAMES, q)
+            tj += dt_j
     return time.perf_counter() - t0
 
 
-def bare_mcap(path: Path, topics: list[str]) -> tuple[int, int]:
-    """Iterate the topics with the plain ``mcap`` reader; (depth messages, depth bytes)."""
+_TYPESTORE: list[object] = []
+
+
+def typestore():  # type: ignore[no-untyped-def]
+    """rosbags' ROS 2 typestore, made once (its deserializers are generated on first use,
+    which the warm-up run below pays, not the timed rounds)."""
+    if not _TYPESTORE:
+        from rosbags.typesys import Stores, get_typestore
+
+        _TYPESTORE.append(get_typestore(Stores.ROS2_HUMBLE))
+    return _TYPESTORE[0]
+
+
+def library_frames(path: Path) -> tuple[int, int]:
+    """The peer of ``LogReader.frames``: the mcap library's reader over depth + joints,
+    every message deserialized by rosbags (depth as an array); (frames, depth bytes)."""
     from mcap.reader import make_reader
 
+    ts = typestore()
     n = nbytes = 0
     with open(path, "rb") as f:
-        for _s, ch, m in make_reader(f).iter_messages(topics=topics):
-            if ch.topic == "/camera/depth/image_raw":
+        for schema, ch, m in make_reader(f).iter_messages(topics=[DEPTH, JOINTS]):
+            msg = ts.deserialize_cdr(m.data, schema.name)
+            if ch.topic == DEPTH:
+                a = msg.data.view("<u2").reshape(msg.height, msg.width)
                 n += 1
-                nbytes += len(m.data)
+                nbytes += a.nbytes
     return n, nbytes
 
 
-def ours(path: Path, validate_crcs: bool | None, joints: bool) -> tuple[int, int]:
+def library_joints(path: Path) -> tuple[int, int]:
+    """The peer of ``LogReader.joint_states``: the mcap library's reader plus rosbags'
+    deserializer, positions stacked; (messages, position bytes)."""
+    from mcap.reader import make_reader
+
+    ts = typestore()
+    rows = []
+    with open(path, "rb") as f:
+        for schema, _ch, m in make_reader(f).iter_messages(topics=[JOINTS]):
+            rows.append(ts.deserialize_cdr(m.data, schema.name).position)
+    q = np.array(rows)
+    return len(rows), q.nbytes
+
+
+def ours(path: Path, validate_crcs: bool | None, joints: bool,
+         compiled: bool = True) -> tuple[int, int]:
     """Frames via LogReader (interpolation when ``joints``); (frames, depth bytes)."""
     n = nbytes = matched = 0
-    with LogReader(path, validate_crcs=validate_crcs) as r:
-        for f in r.frames(joints_topic="/joint_states" if joints else None):
+    with LogReader(path, validate_crcs=validate_crcs, compiled=compiled) as r:
+        for f in r.frames(joints_topic=JOINTS if joints else None):
             n += 1
             nbytes += f.depth_mm.nbytes
             matched += f.matched
@@ -92,22 +136,31 @@ def ours(path: Path, validate_crcs: bool | None, joints: bool) -> tuple[int, int
     return n, nbytes
 
 
+def our_joints(path: Path, compiled: bool) -> tuple[int, int]:
+    """LogReader.joint_states; (messages, position bytes)."""
+    with LogReader(path, compiled=compiled) as r:
+        traj = r.joint_states(JOINTS)
+    return len(traj), traj.position.nbytes
+
+
 def rounds(cases: list[tuple[str, Callable[[], tuple[int, int]]]], repeat: int,
-           n_frames: int, sizes: dict[str, float]) -> list[dict[str, object]]:
+           sizes: dict[str, float]) -> list[dict[str, object]]:
     """Time every case ``repeat`` times, interleaved (so that load from other processes
-    hits all cases alike); keep each case's best run."""
+    hits all cases alike); keep each case's best run. Cases of one work must agree on
+    the item count."""
     best: dict[str, tuple[float, int, int]] = {}
     for _ in range(repeat):
         for label, fn in cases:
             t0 = time.perf_counter()
             n, nbytes = fn()
             dt = time.perf_counter() - t0
-            if n != n_frames:
-                raise SystemExit(f"{label}: {n} frames, expected {n_frames}")
+            if label in best and best[label][1] != n:
+                raise SystemExit(f"{label}: {n} items, then {best[label][1]}")
             if label not in best or dt < best[label][0]:
                 best[label] = (dt, n, nbytes)
-    return [{"case": label, "seconds": best[label][0], "frames_per_s": best[label][1]
-             / best[label][0], "MB_per_s": best[label][2] / best[label][0] / 1e6,
+    return [{"case": label, "seconds": best[label][0], "items": best[label][1],
+             "items_per_s": best[label][1] / best[label][0],
+             "MB_per_s": best[label][2] / best[label][0] / 1e6,
              "file_MB": sizes[label]} for label, _ in cases]
 
 
@@ -116,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--smoke", action="store_true", help="tiny sizes (< 20 s)")
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--size", default="640x480", help="WxH of the depth image")
+    ap.add_argument("--joint-hz", type=int, default=500, help="joint-state rate (Hz)")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", action="store_true", help="print JSON rows too")
     args = ap.parse_args(argv)
@@ -134,38 +188,47 @@ def main(argv: list[str] | None = None) -> int:
 
         def writer(label: str, kw: dict) -> Callable[[], tuple[int, int]]:
             def run() -> tuple[int, int]:
-                write_log(path, frames, args.frames, **kw)
+                write_log(path, frames, args.frames, args.joint_hz, **kw)
                 sizes[label] = path.stat().st_size / 1e6
                 return args.frames, payload
             return run
 
         rows += rounds([(label, writer(label, kw)) for label, kw in writes], args.repeat,
-                       args.frames, sizes)
-        write_log(path, frames, args.frames)  # the default format, read below
+                       sizes)
+        write_log(path, frames, args.frames, args.joint_hz)  # the default format, read below
         size = path.stat().st_size / 1e6
+        ours(path, None, True)  # compile the chunk scan, build rosbags' deserializers
+        our_joints(path, True)
+        library_frames(path)
         cases = [
-            ("read: bare mcap iter_messages, depth topic", lambda: bare_mcap(
-                path, ["/camera/depth/image_raw"])),
-            ("read: bare mcap iter_messages, depth + joints", lambda: bare_mcap(
-                path, ["/camera/depth/image_raw", "/joint_states"])),
-            ("read: LogReader.frames + interpolation (default checks)", lambda: ours(
-                path, None, True)),
-            ("read: LogReader.frames + interpolation, + CRC32", lambda: ours(
-                path, True, True)),
-            ("read: LogReader.frames, no joints (default checks)", lambda: ours(
-                path, None, False)),
+            ("read frames: mcap library + rosbags (peer)", lambda: library_frames(path)),
+            ("read frames: LogReader.frames, library path", lambda: ours(
+                path, None, True, compiled=False)),
+            ("read frames: LogReader.frames, compiled path", lambda: ours(path, None, True)),
+            ("read frames: compiled path, + CRC32", lambda: ours(path, True, True)),
+            ("read frames: compiled path, no joints", lambda: ours(path, None, False)),
+            ("read joints: mcap library + rosbags (peer)", lambda: library_joints(path)),
+            ("read joints: LogReader.joint_states, library path", lambda: our_joints(
+                path, False)),
+            ("read joints: LogReader.joint_states, compiled path", lambda: our_joints(
+                path, True)),
         ]
-        rows += rounds(cases, args.repeat, args.frames, {label: size for label, _ in cases})
-    bare = rows[3]["seconds"]
+        rows += rounds(cases, args.repeat, {label: size for label, _ in cases})
+    peers = {"frames": next(r for r in rows if str(r["case"]).startswith("read frames")),
+             "joints": next(r for r in rows if str(r["case"]).startswith("read joints"))}
     print(f"hri log benchmark: {args.frames} depth frames {w}x{h} uint16 "
-          f"({payload / 1e6:.1f} MB payload), joint states 100 Hz, best of {args.repeat}")
-    print(f"{'case':<56} {'frames/s':>9} {'MB/s':>8} {'file MB':>8} {'vs bare':>8}")
+          f"({payload / 1e6:.1f} MB payload), 15 joint states at {args.joint_hz} Hz, best of "
+          f"{args.repeat}")
+    print(f"{'case':<54} {'items/s':>10} {'MB/s':>8} {'file MB':>8} {'x peer':>7}")
     for r in rows:
-        rel = f"{float(r['seconds']) / float(bare):.2f}x" if str(r["case"]).startswith(
-            "read") else ""
-        print(f"{r['case']:<56} {r['frames_per_s']:>9.1f} {r['MB_per_s']:>8.1f} "
-              f"{r['file_MB']:>8.1f} {rel:>8}")
-    print("(vs bare: time relative to the bare mcap iteration of the depth topic alone)")
+        case = str(r["case"])
+        kind = "frames" if case.startswith("read frames") else \
+            "joints" if case.startswith("read joints") else None
+        rel = f"{float(peers[kind]['seconds']) / float(r['seconds']):.2f}" if kind else ""
+        print(f"{case:<54} {r['items_per_s']:>10.1f} {r['MB_per_s']:>8.1f} "
+              f"{r['file_MB']:>8.1f} {rel:>7}")
+    print("(x peer: how many times faster than the library + rosbags row of the same work; "
+          "items are frames or joint messages)")
     if args.json:
         print(json.dumps(rows, indent=2))
     return 0

@@ -3,7 +3,7 @@ dissertation's simulation protocol."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 import numpy as np
@@ -11,32 +11,46 @@ from rich import box
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
-from cli.common import console, emit_json, err_console, parse_floats
-from hri_tools import config as cfg
-from hri_tools.atomic import write_bytes
-from hri_tools.calibration import extrinsics as ext_mod
-from hri_tools.calibration import plots, protocol, report
-from hri_tools.calibration.depth_models import AreaReference
-from hri_tools.calibration.errors import CalibrationError
-from hri_tools.calibration.evaluation import TruthError, compare
-from hri_tools.calibration.log_source import LogObservations, LogOptions, observations_from_log
-from hri_tools.calibration.noise import NoiseModel
-from hri_tools.calibration.observations import (
-    Observations,
-    load_observations,
-    save_observations_csv,
+from cli.common import (
+    NON_NEGATIVE,
+    POSITIVE,
+    SEED,
+    console,
+    emit_json,
+    err_console,
+    parse_floats,
+    writes_outputs,
 )
-from hri_tools.calibration.solvers import SOLVER_NAMES, solve
-from hri_tools.geometry.camera import PinholeCamera
-from hri_tools.logs import schemas as sch
-from hri_tools.robot import load_robot
+from hri_tools import config as cfg
+
+if TYPE_CHECKING:
+    from hri_tools.calibration.evaluation import TruthError
+    from hri_tools.calibration.log_source import LogObservations, LogOptions
+    from hri_tools.calibration.noise import NoiseModel
+    from hri_tools.calibration.observations import Observations
+    from hri_tools.geometry.camera import PinholeCamera
+
+#: The library's constants the options show (hri_tools.calibration.protocol, .solvers,
+#: hri_tools.logs.schemas), spelled out so that ``hri calibrate --help`` and completion
+#: import no library code; tests/cli/test_cli_main.py checks them.
+PROTOCOL = "thesis-4.1.1"
+PROTOCOL_POINTS = 10
+PROTOCOL_NOISE = 0.05
+PROTOCOL_ITERATIONS = 50
+SOLVER_NAMES = ("robust", "closed-form", "newton")
+RGB_TOPIC = "/camera/rgb/image_raw"
+TARGET_TOPIC = "/calibration/target"
 
 
 def _camera(c: cfg.CameraConfig) -> PinholeCamera:
+    from hri_tools.geometry.camera import PinholeCamera
+
     return PinholeCamera(c.width, c.height, c.fx, c.fy, c.cx, c.cy)
 
 
 def _noise(c: cfg.Config) -> NoiseModel:
+    from hri_tools.calibration.noise import NoiseModel
+
     return NoiseModel(depth_a=c.sensor.noise_a, depth_b=c.sensor.noise_b)
 
 
@@ -69,6 +83,10 @@ def _render_solution(d: dict[str, Any]) -> None:
 
 def _run_protocol(trials: int, seed: int, points: int, noise: float, iterations: int,
                   beta: float, as_json: bool, plot: str | None) -> None:
+    from hri_tools.atomic import write_bytes
+    from hri_tools.calibration import plots, protocol
+    from hri_tools.calibration.errors import CalibrationError
+
     try:
         if as_json:
             res = protocol.run_protocol(trials, seed, points=points, noise=noise,
@@ -99,6 +117,11 @@ def _run_protocol(trials: int, seed: int, points: int, noise: float, iterations:
     t.add_row("dissertation", "0.032", "—", "0.011", "—", "—", "—", "—",
               style="italic")
     console.print(t)
+    pct = res.reported_percentile()
+    console.print(f"The dissertation's run sits at percentile {pct['position']:.0f} of "
+                  f"Newton's position errors and percentile {pct['orientation']:.0f} of its "
+                  "orientation errors over these trials (Fig. 4.2, error against iteration: "
+                  "--plot).")
     console.print("Δp: ‖p̂ − p‖ (m); Δφ: ‖φ̂ − φ‖ of the Euler ZYX angles (rad), as in the "
                   "dissertation; ang: geodesic ‖log(R̂ Rᵀ)‖ (rad); median and 90th "
                   "percentile over the trials that did not fail (fail: non-finite or gross "
@@ -163,6 +186,9 @@ def _render_truth(rows: list[TruthError], chosen: TruthError) -> None:
 
 
 def _load_log(log: str, c: cfg.Config, opt: LogOptions, as_json: bool) -> LogObservations:
+    from hri_tools.calibration.log_source import observations_from_log
+    from hri_tools.robot import load_robot
+
     robot = load_robot(c.robot)
     if as_json:
         return observations_from_log(log, robot, opt)
@@ -175,14 +201,16 @@ def _load_log(log: str, c: cfg.Config, opt: LogOptions, as_json: bool) -> LogObs
 
 
 @click.command()
+@writes_outputs(inputs=("log", "obs_path", "config_path"),
+                files=("output", "save_observations", "plot"))
 @click.argument("log", required=False, type=click.Path(dir_okay=False))
-@click.option("--protocol", "protocol_name", type=click.Choice([protocol.NAME]), default=None,
+@click.option("--protocol", "protocol_name", type=click.Choice([PROTOCOL]), default=None,
               help="Run the dissertation's simulation instead of calibrating.")
 @click.option("--trials", type=int, default=100, show_default=True, help="Protocol trials.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Protocol seed.")
-@click.option("--points", type=int, default=protocol.POINTS, show_default=True,
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Protocol seed.")
+@click.option("--points", type=int, default=PROTOCOL_POINTS, show_default=True,
               help="Protocol: calibration points per trial.")
-@click.option("--noise", type=float, default=protocol.NOISE, show_default=True,
+@click.option("--noise", type=NON_NEGATIVE, default=PROTOCOL_NOISE, show_default=True,
               help="Protocol: relative noise bound ε.")
 @click.option("--observations", "obs_path", type=click.Path(dir_okay=False), default=None,
               help="CSV or JSON file of observations (see docs/calibration.md).")
@@ -191,26 +219,26 @@ def _load_log(log: str, c: cfg.Config, opt: LogOptions, as_json: bool) -> LogObs
 @click.option("--solver", type=click.Choice(SOLVER_NAMES), default="robust", show_default=True)
 @click.option("--newton-start", default=None,
               help="Newton start x,y,z,φ_z,φ_y,φ_x (m, rad); default zeros.")
-@click.option("--beta", type=float, default=1.0, show_default=True, help="Newton step β.")
-@click.option("--iterations", type=int, default=protocol.ITERATIONS, show_default=True,
+@click.option("--beta", type=POSITIVE, default=1.0, show_default=True, help="Newton step β.")
+@click.option("--iterations", type=int, default=PROTOCOL_ITERATIONS, show_default=True,
               help="Newton iterations.")
 @click.option("--area-model", type=click.Choice(["exact", "printed"]), default="exact",
               show_default=True, help="Depth from area: exact sphere silhouette or (4.4).")
-@click.option("--reference-area", type=float, default=None,
+@click.option("--reference-area", type=POSITIVE, default=None,
               help="(4.4) reference area a_v0 (px²); with --reference-depth.")
-@click.option("--reference-depth", type=float, default=None,
+@click.option("--reference-depth", type=POSITIVE, default=None,
               help="(4.4) reference depth z_c0 (m).")
 @click.option("--depth-from", type=click.Choice(["area", "depth"]), default=None,
               help="Logs: target depth from its area or the depth image (default: depth "
                    "when a depth image is logged).")
-@click.option("--rgb-topic", default=sch.RGB_TOPIC, show_default=True,
+@click.option("--rgb-topic", default=RGB_TOPIC, show_default=True,
               help="Logs: RGB image topic (its camera_info sibling gives the intrinsics).")
 @click.option("--use-detections", is_flag=True,
-              help=f"Logs: use the logged {sch.TARGET_TOPIC} detections even when RGB images "
+              help=f"Logs: use the logged {TARGET_TOPIC} detections even when RGB images "
                    "are logged.")
-@click.option("--tolerance-ms", type=float, default=20.0, show_default=True,
+@click.option("--tolerance-ms", type=NON_NEGATIVE, default=20.0, show_default=True,
               help="Logs: joint states must lie within this of each image stamp, both sides.")
-@click.option("--sync-ms", type=float, default=20.0, show_default=True,
+@click.option("--sync-ms", type=NON_NEGATIVE, default=20.0, show_default=True,
               help="Logs: the depth image nearest each RGB stamp, at most this far.")
 @click.option("--save-observations", type=click.Path(dir_okay=False), default=None,
               help="Also write the usable observations (p_b, p_c) as CSV.")
@@ -231,6 +259,17 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
     Give exactly one of LOG (an MCAP calibration log), --observations FILE or
     --protocol thesis-4.1.1.
     """
+    from hri_tools.atomic import write_bytes
+    from hri_tools.calibration import extrinsics as ext_mod
+    from hri_tools.calibration import plots, report
+    from hri_tools.calibration.depth_models import AreaReference
+    from hri_tools.calibration.errors import CalibrationError
+    from hri_tools.calibration.evaluation import compare
+    from hri_tools.calibration.log_source import LogOptions
+    from hri_tools.calibration.observations import load_observations, save_observations_csv
+    from hri_tools.calibration.solvers import solve
+    from hri_tools.robot import load_robot
+
     sources = [s for s in (log, obs_path, protocol_name) if s]
     if len(sources) != 1:
         raise click.UsageError("give exactly one of LOG, --observations or --protocol")
@@ -319,6 +358,3 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
         _render_truth(rows, chosen)
     if output:
         console.print(f"wrote {output}")
-
-
-COMMANDS = [calibrate]

@@ -3,11 +3,13 @@ controller's field plots and status codes)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from cli.common import console, emit_json, err_console
+from cli.common import POSITIVE, console, emit_json, err_console, writes_outputs
 from hri_tools import config as cfg
 
 
@@ -20,6 +22,7 @@ def _fmt(v: object, unit: str = "", digits: int = 3) -> str:
 
 
 @click.command("simulate")
+@writes_outputs(inputs=("config_path",))
 @click.option("--scenario", required=True, help="sim1 … sim6 (or another scenario name/file).")
 @click.option("--no-avoidance", "no_avoidance", is_flag=True,
               help="Run without the repulsive fields (links, EE, Algorithm I); the §3.4 "
@@ -27,7 +30,7 @@ def _fmt(v: object, unit: str = "", digits: int = 3) -> str:
 @click.option("--compare", is_flag=True, help="Run with and without avoidance.")
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), default=None,
               help="Directory for metrics.json and the figures (default: simulate-SCENARIO).")
-@click.option("--duration", type=float, default=None,
+@click.option("--duration", type=POSITIVE, default=None,
               help="Simulated seconds (default: the scenario's duration).")
 @click.option("--no-figures", "no_figures", is_flag=True, help="Write metrics.json only.")
 @click.option("--plant", type=click.Choice(["inner_loop", "pybullet", "kinematic"]),
@@ -40,12 +43,13 @@ def _fmt(v: object, unit: str = "", digits: int = 3) -> str:
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics (no time series).")
 def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str | None,
                  duration: float | None, no_figures: bool, plant: str | None,
-                 config_path: str | None, as_json: bool) -> None:
+                 config_path: str | None, as_json: bool, force: bool) -> None:
     """Run a Table 3.1 simulation: the controller on the simulated robot at 500 Hz.
 
     --no-avoidance turns off both repulsive fields and Algorithm I; the §3.4
     tracking → regulation switch stays on (it is part of the task), so that
     --compare isolates the fields."""
+    from hri_tools.atomic import check_output, staged_folders
     from hri_tools.errors import InputError
     from hri_tools.replay.sim_report import simulate, summary
 
@@ -55,7 +59,8 @@ def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str |
         raise InputError(f"--duration must be > 0, got {duration}")
     mode = "compare" if compare else "no_avoidance" if no_avoidance else "avoidance"
     config = cfg.load(config_path)
-    out_dir = output or f"simulate-{scenario}"
+    out_dir = output or f"simulate-{Path(scenario).stem}"
+    check_output(out_dir, inputs=(config_path, scenario), force=force, folder=True)
     columns = (TextColumn("[bold]simulating[/bold] {task.description}"), BarColumn(),
                TextColumn("{task.completed}/{task.total} cycles"), TimeElapsedColumn())
     with Progress(*columns, console=err_console, transient=True,
@@ -68,8 +73,10 @@ def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str |
                                             total=total)
             bar.update(tasks[label], completed=done, total=total)
 
-        metrics = simulate(scenario, out_dir, mode=mode, config=config, duration=duration,
-                           figures=not no_figures, plant=plant, progress=progress)
+        with staged_folders([out_dir], force=force) as staged:
+            metrics = simulate(scenario, str(staged[Path(out_dir)]), mode=mode, config=config,
+                               duration=duration, figures=not no_figures, plant=plant,
+                               progress=progress)
     s = summary(metrics)
     if as_json:
         emit_json(s | {"output": out_dir})
@@ -101,6 +108,9 @@ def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str |
         verdict = "[green]larger[/green]" if c["larger_with_avoidance"] else "[red]not larger[/red]"
         console.print(f"minimum link-obstacle distance with avoidance {c['avoidance']:.3f} m vs "
                       f"{c['no_avoidance']:.3f} m without: {verdict}")
+    for claim in s.get("claims", []):  # the row's claims (the ones against other rows:
+        mark = "[green]shown[/green]" if claim["shown"] else "[red]not shown[/red]"
+        console.print(f"{mark}: {claim['claim']} ({claim['detail']})")  # make_simulations.py)
     console.print(f"wrote [bold]{out_dir}/metrics.json[/bold]"
                   + (f" and {len(s['figures'])} figures" if s["figures"] else ""))
 
@@ -111,14 +121,18 @@ def control() -> None:
 
 
 @control.command("fields")
+@writes_outputs(folders=("output",))
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), required=True,
               help="Directory for the PNGs.")
 @click.option("--json", "as_json", is_flag=True, help="Print the written paths as JSON.")
-def fields_cmd(output: str, as_json: bool) -> None:
+def fields_cmd(output: str, as_json: bool, force: bool) -> None:
     """Regenerate Figs. 3.2, 3.3, 3.4, 3.6 and Algorithm I's turn angle."""
+    from hri_tools.atomic import staged_folders
     from hri_tools.control.field_plots import FIGURES, plot_fields
 
-    paths = plot_fields(output)
+    with staged_folders([output], force=force) as staged:
+        names = [p.name for p in plot_fields(staged[Path(output)])]
+    paths = [Path(output) / n for n in names]
     if as_json:
         emit_json({"figures": [str(p) for p in paths]})
         return
@@ -147,6 +161,3 @@ def status_codes_cmd(as_json: bool) -> None:
     for r in rows:
         t.add_row(r["name"], str(r["value"]), r["meaning"])
     console.print(t)
-
-
-COMMANDS: list = [simulate_cmd, control]

@@ -7,28 +7,25 @@ import itertools
 from collections import Counter
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 import numpy as np
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
-from cli.common import console, emit_json, err_console
+from cli.common import NON_NEGATIVE, console, emit_json, err_console, writes_outputs
 from hri_tools import config as cfg
 from hri_tools.errors import InputError
-from hri_tools.filtering import METHODS, RobotFilter
-from hri_tools.filtering import labels as lab
-from hri_tools.filtering.accuracy import Accuracy, score
-from hri_tools.filtering.logrun import (
-    Extrinsics,
-    LogFrame,
-    filter_frames,
-    log_extrinsics,
-    log_frames,
-)
-from hri_tools.logs import LogReader, schemas
-from hri_tools.robot import load_robot
+
+if TYPE_CHECKING:
+    from hri_tools.filtering import RobotFilter
+    from hri_tools.filtering.logrun import Extrinsics, LogFrame
+    from hri_tools.logs import LogReader
+
+#: hri_tools.filtering.shapes.METHODS, spelled out so that ``hri filter --help`` and
+#: completion import no library code; tests/cli/test_cli_main.py checks it.
+METHODS_SHOWN = ("spheres", "cylinders", "ellipsoids")
 
 
 @contextlib.contextmanager
@@ -43,6 +40,8 @@ def _progress(label: str, total: int, enabled: bool) -> Iterator[Callable[[Any],
 
 
 def _extrinsics(reader: LogReader, path: str | None, tolerance_ns: int) -> Extrinsics:
+    from hri_tools.filtering.logrun import Extrinsics, log_extrinsics
+
     if path is None:
         return log_extrinsics(reader, tolerance_ns=tolerance_ns)
     from hri_tools.calibration import load_extrinsics
@@ -52,6 +51,8 @@ def _extrinsics(reader: LogReader, path: str | None, tolerance_ns: int) -> Extri
 
 def _filters(model: Any, c: cfg.Config, methods: tuple[str, ...], opts: dict[str, Any]
              ) -> dict[str, RobotFilter]:
+    from hri_tools.filtering import RobotFilter
+
     f = c.filter
     margin = None if opts["no_reach"] else (
         opts["reach_margin"] if opts["reach_margin"] is not None else f.reach_margin)
@@ -68,6 +69,8 @@ def _filters(model: Any, c: cfg.Config, methods: tuple[str, ...], opts: dict[str
 
 def _frames(reader: LogReader, model: Any, ext: Extrinsics, opts: dict[str, Any],
             with_labels: bool) -> Iterator[LogFrame]:
+    from hri_tools.filtering.logrun import log_frames
+
     start = reader.start_ns
     lo = None if opts["start"] is None else start + int(opts["start"] * 1e9)
     hi = None if opts["end"] is None else start + int(opts["end"] * 1e9)
@@ -77,6 +80,8 @@ def _frames(reader: LogReader, model: Any, ext: Extrinsics, opts: dict[str, Any]
 
 
 def _total(reader: LogReader, opts: dict[str, Any]) -> int:
+    from hri_tools.logs import schemas
+
     n = reader.topic(schemas.DEPTH_TOPIC).count
     return min(n, opts["max_frames"]) if opts["max_frames"] else n
 
@@ -88,6 +93,10 @@ def _ms(ts: list[float], p: float) -> float:
 def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts: dict[str, Any],
              output: str | None, as_json: bool, plot: str | None) -> None:
     from hri_tools.filtering import export
+    from hri_tools.filtering import labels as lab
+    from hri_tools.filtering.accuracy import Accuracy, score
+    from hri_tools.filtering.logrun import filter_frames
+    from hri_tools.filtering.obstacles import drop_isolated_labels
 
     camera = reader.image_camera().camera
     suffix = Path(output).suffix.lower() if output else ""
@@ -97,6 +106,7 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
     skipped: Counter = Counter()
     classes = dict.fromkeys(lab.CLASS_NAMES, 0)
     times: list[float] = []
+    isolated: list[list[int]] = []  # per filtered frame: [index, kept pixels dropped]
     acc, scored, n_frames = Accuracy(), 0, 0
     chosen: LogFrame | None = None
     writer = None
@@ -106,6 +116,8 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
                 "reach_margin": str(f.reach_margin), "extrinsics": ext.source,
                 "labels": "0 no reading, 1..L robot link index + 1, 2000 kept, "
                           "2001 out of reach, 2002 out of range"}
+        # Signals: the CLI's handler (cli.common), which never raises inside a finaliser;
+        # the log writer's own (handle_signals) can, and then loses the interrupt.
         writer = export.FilterLogWriter(output, camera, meta)  # type: ignore[arg-type]
     with contextlib.ExitStack() as stack:
         if writer is not None:
@@ -121,6 +133,9 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
                 continue
             assert fr.result is not None
             times.append(fr.seconds)
+            n_iso = drop_isolated_labels(fr.result.labels, fr.result.cloud.points,
+                                         *opts["neighbours"])
+            isolated.append([fr.index, n_iso])
             for k, v in fr.result.counts().items():
                 classes[k] += v
             if fr.gt is not None:
@@ -152,6 +167,7 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
                                                          "detail": ext.detail},
            "frames": n_frames, "filtered": len(times), "skipped": sum(skipped.values()),
            "skipped_reasons": dict(skipped), "pixels": classes,
+           "isolated": {"total": sum(n for _, n in isolated), "per_frame": isolated},
            "ms_per_frame": {"median": _ms(times, 50), "p95": _ms(times, 95)},
            "mpts_per_s": px / _ms(times, 50) / 1e3 if times else float("nan"),
            "accuracy": acc.as_dict() if scored else None, "scored_frames": scored,
@@ -169,6 +185,8 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
         t.add_column(name, justify="right")
     t.add_row(*(str(classes[k]) for k in lab.CLASS_NAMES))
     console.print(t)
+    console.print(f"isolated kept pixels dropped (not obstacles, counted as out_of_reach): "
+                  f"{out['isolated']['total']} in {sum(1 for _, n in isolated if n)} frame(s)")
     if times:
         console.print(f"depth → cloud → removal → crop: {_ms(times, 50):.2f} ms median, "
                       f"{_ms(times, 95):.2f} ms p95 per frame ({out['mpts_per_s']:.0f} Mpts/s)")
@@ -265,8 +283,10 @@ def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
 
 
 @click.command("filter")
+@writes_outputs(inputs=("log", "config_path", "extrinsics_path"),
+                files=("output", "plot", "shapes_plot"))
 @click.argument("log", type=click.Path(dir_okay=False))
-@click.option("--method", type=click.Choice(METHODS), default=None,
+@click.option("--method", type=click.Choice(METHODS_SHOWN), default=None,
               help="Bounding shapes (default: filter.method of the configuration).")
 @click.option("--compare", "do_compare", is_flag=True,
               help="Run all three methods on the same frames and compare them.")
@@ -280,9 +300,9 @@ def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
 @click.option("--frame", type=int, default=None,
               help="Frame index for .ply/.pcd output and --plot (default: the first filtered).")
 @click.option("--lam", type=click.IntRange(min=1), default=None, help="Shapes per link λ.")
-@click.option("--padding", type=click.FloatRange(min=0), default=None,
+@click.option("--padding", type=NON_NEGATIVE, default=None,
               help="Added to every link radius (m).")
-@click.option("--reach-margin", type=click.FloatRange(min=0), default=None,
+@click.option("--reach-margin", type=NON_NEGATIVE, default=None,
               help="Keep points within this of the shapes (m).")
 @click.option("--no-reach", is_flag=True, help="Skip the out-of-reach crop.")
 @click.option("--no-workspace", is_flag=True, help="Skip the workspace ball of the crop.")
@@ -291,10 +311,10 @@ def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
                    "true; --no-cylinder-caps is Algorithm II exactly).")
 @click.option("--threads", type=click.IntRange(min=1), default=None,
               help="Threads of the compiled kernels (default: filter.threads, 1).")
-@click.option("--start", type=float, default=None, help="Start (s from the log start).")
-@click.option("--end", type=float, default=None, help="End (s from the log start).")
+@click.option("--start", type=NON_NEGATIVE, default=None, help="Start (s from the log start).")
+@click.option("--end", type=NON_NEGATIVE, default=None, help="End (s from the log start).")
 @click.option("--max-frames", type=click.IntRange(min=1), default=None)
-@click.option("--tolerance-ms", type=click.FloatRange(min=0), default=20.0, show_default=True,
+@click.option("--tolerance-ms", type=NON_NEGATIVE, default=20.0, show_default=True,
               help="Largest gap to a joint state (and ground-truth pose) around a frame.")
 @click.option("--brute-frames", type=click.IntRange(min=0), default=3, show_default=True,
               help="--compare: frames also run by the brute-force reference.")
@@ -313,17 +333,24 @@ def filter_cmd(log: str, method: str | None, do_compare: bool, config_path: str 
                shapes_plot: str | None) -> None:
     """Remove the robot from LOG's depth frames: spheres, cylinders or ellipsoids (§4.3),
     with the out-of-reach crop; write clouds and labels, or compare the methods."""
+    from hri_tools.filtering import METHODS
+    from hri_tools.logs import LogReader
+    from hri_tools.robot import load_robot
+
     if do_compare and (method or output):
         raise InputError("--compare runs every method; it takes neither --method nor -o")
     if shapes_plot and not do_compare:
         raise InputError("--shapes-plot goes with --compare (one method: use --plot)")
     c = cfg.load(config_path)
+    if lam is not None:
+        cfg.check_lam(lam, len(c.robot.segments), "--lam")
     model = load_robot(c.robot)
     opts = {"lam": lam, "padding": padding, "reach_margin": reach_margin, "no_reach": no_reach,
             "no_workspace": no_workspace, "cylinder_caps": cylinder_caps, "threads": threads,
             "start": start, "end": end, "max_frames": max_frames,
             "tolerance_ns": int(tolerance_ms * 1e6), "brute_frames": brute_frames,
-            "frame": frame}
+            "frame": frame,
+            "neighbours": (c.filter.neighbour_radius, c.filter.min_neighbours)}
     with LogReader(log) as reader:
         ext = _extrinsics(reader, extrinsics_path, opts["tolerance_ns"])
         if do_compare:
@@ -332,6 +359,3 @@ def filter_cmd(log: str, method: str | None, do_compare: bool, config_path: str 
             return
         f = _filters(model, c, (method or c.filter.method,), opts)
         _run_one(log, reader, next(iter(f.values())), ext, opts, output, as_json, plot)
-
-
-COMMANDS: list[click.Command] = [filter_cmd]

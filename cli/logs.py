@@ -9,8 +9,7 @@ import click
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from cli.common import console, emit_json, err_console
-from hri_tools.logs.errors import DoctorFailedError
+from cli.common import NON_NEGATIVE, console, emit_json, err_console, writes_outputs
 
 _STATUS_STYLE = {"passed": "green", "warned": "yellow", "failed": "bold red"}
 
@@ -40,6 +39,7 @@ def _fmt_bytes(n: int) -> str:
 
 
 @click.command()
+@writes_outputs(inputs=("log",), files=("plot_path",))
 @click.argument("log", type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of tables.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
@@ -62,17 +62,19 @@ def info(log: str, as_json: bool, plot_path: str | None) -> None:
     console.print(f"duration [cyan]{li.duration_s:.3f} s[/cyan], {li.message_count} messages "
                   f"in {li.chunk_count} chunks ({', '.join(li.compression) or 'none'})"
                   + (f"; source {meta.get('source')}" if meta.get("source") else ""))
+    console.print(f"read: {li.layout}")
     t = Table(title="Topics")
-    for col in ("topic", "type", "count", "rate (Hz)", "size", "encoding / frame"):
-        t.add_column(col, justify="right" if col in ("count", "rate (Hz)", "size") else "left",
-                     overflow="fold")
+    for col in ("topic", "type", "ch", "count", "rate (Hz)", "size", "encoding / frame"):
+        t.add_column(col, justify="right" if col in ("ch", "count", "rate (Hz)", "size")
+                     else "left", overflow="fold", no_wrap=col == "topic")
     for ts in li.topics:
         detail = ts.frame_id or ""
         if ts.encoding:
             detail = f"{ts.encoding} {ts.width}x{ts.height} {ts.frame_id}"
-        t.add_row(ts.topic, ts.type, str(ts.count),
+        t.add_row(ts.topic, ts.type, str(ts.channels), str(ts.count),
                   f"{ts.rate_hz:.1f}" if ts.rate_hz else "-", _fmt_bytes(ts.bytes), detail)
     console.print(t)
+    console.print("(ch: the channels a topic is written on, read as one stream)")
     if li.cameras:
         t = Table(title="Camera models (CameraInfo)")
         for col in ("topic", "frame", "size", "fx", "fy", "cx", "cy", "distortion"):
@@ -96,14 +98,19 @@ def info(log: str, as_json: bool, plot_path: str | None) -> None:
 
 
 @click.command()
+@writes_outputs(inputs=("log",), files=("recover_to",))
 @click.argument("log", type=click.Path(dir_okay=False))
 @click.option("--recover", "recover_to", type=click.Path(dir_okay=False), default=None,
               help="Rewrite every readable message into a new valid log OUT.")
-@click.option("--tolerance-ms", type=float, default=20.0, show_default=True,
+@click.option("--tolerance-ms", type=NON_NEGATIVE, default=20.0, show_default=True,
               help="Joint-state tolerance for the joint coverage check.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 def doctor(log: str, recover_to: str | None, tolerance_ms: float, as_json: bool) -> None:
-    """Structural checks of LOG, listed as passed / warned / failed (exit 1 on a failure)."""
+    """Structural checks of LOG, listed as passed / warned / failed.
+
+    Exit 2 if the values check failed (the log holds values every other command
+    refuses as bad input), 1 if another check failed (damage, missing structure).
+    """
     from hri_tools.logs.doctor import doctor as run_doctor
     from hri_tools.logs.recover import recover
 
@@ -128,12 +135,13 @@ def doctor(log: str, recover_to: str | None, tolerance_ms: float, as_json: bool)
                           f"[/green] messages from {r['chunks_ok']} chunks, lost {lost}"
                           + (f" ({len(r['chunks_bad'])} bad chunks)" if r["chunks_bad"] else "")
                           + f"; source: {r['end']}")
-    if report.failed:
-        names = [c.name for c in report.checks if c.status == "failed"]
-        raise DoctorFailedError(f"{log}: {len(names)} checks failed ({', '.join(names)})")
+    failure = report.failure()
+    if failure is not None:
+        raise failure
 
 
 @click.command()
+@writes_outputs(inputs=("src",), files=("out",))
 @click.argument("src", type=click.Path())
 @click.argument("out", type=click.Path(dir_okay=False))
 @click.option("--map", "maps", multiple=True, metavar="OLD=NEW",
@@ -147,6 +155,9 @@ def convert(src: str, out: str, maps: tuple[str, ...], as_json: bool) -> None:
     topic_map = parse_maps(maps)
     with _progress("converting", not as_json) as cb:
         result = run_convert(src, out, topic_map, cb)
+    for warning in result.warnings:
+        err_console.print(f"hri: warning: {warning}", markup=False, highlight=False,
+                          soft_wrap=True)
     if as_json:
         emit_json(result.to_dict())
         return
@@ -159,6 +170,3 @@ def convert(src: str, out: str, maps: tuple[str, ...], as_json: bool) -> None:
     console.print(t)
     for topic, reason in result.skipped.items():
         console.print(f"[yellow]skipped[/yellow] {topic}: {reason}")
-
-
-COMMANDS: list[click.Command] = [info, doctor, convert]

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
-import numpy as np
 from rich.table import Table
 
-from cli.common import console, emit_json, parse_floats
+from cli.common import SEED, CheckedFloat, console, emit_json, parse_floats, writes_outputs
 from hri_tools import config as cfg
-from hri_tools.robot import load_robot
 
 
 def _model(config_path: str | None):
+    from hri_tools.robot import load_robot
+
     c = cfg.load(config_path)
     return c, load_robot(c.robot)
 
@@ -82,6 +84,8 @@ def fk(chain_name: str, q_text: str, degrees: bool, link: str | None,
     chain = model.chain(chain_name)
     q = parse_floats(q_text, "--q")
     if degrees:
+        import numpy as np
+
         q = np.deg2rad(q)
     q = chain.check_q(q)
     link = link or chain.tip
@@ -123,4 +127,96 @@ def fk(chain_name: str, q_text: str, degrees: bool, link: str | None,
     console.print(f"manipulability w(θ) = {w:.6g} (3.39)")
 
 
-COMMANDS = [robot]
+def _fit_rows(fit) -> list[dict]:
+    rows = []
+    for lf in fit.links:
+        for name, c in zip(fit.segment_names(lf), lf.cylinders, strict=True):
+            rows.append({"segment": name, "link": lf.link, "radius": c.radius,
+                         "offset": c.a, "end_offset": c.b})
+    return rows
+
+
+@robot.command()
+@click.argument("urdf", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="Write the robot profile (a configuration: URDF, chain, segments).")
+@click.option("--padding", default=0.0, show_default=True, type=CheckedFloat(0.0, 1.0),
+              help="Grow every fitted cylinder all round by this (m).")
+@click.option("--max-per-link", default=3, show_default=True, type=click.IntRange(1, 8),
+              help="Cylinders per link at most (more where one would be loose).")
+@click.option("--min-gain", default=0.2, show_default=True, type=CheckedFloat(0.0, 1.0),
+              help="Cut a link's cylinder in two when that saves this volume fraction.")
+@click.option("--seed", default=0, show_default=True, type=SEED,
+              help="Seed of the coverage and volume sampling.")
+@click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False),
+              help="Write a PNG of the fit (three views at q = 0).")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@writes_outputs(inputs=("urdf",), files=("output", "plot_path"))
+def shapes(urdf: str, output: str | None, padding: float, max_per_link: int, min_gain: float,
+           seed: int, plot_path: str | None, as_json: bool) -> None:
+    """Fit bounding segments (cylinders, in each link's frame) to URDF's link geometry
+    and report per link the coverage and the volume over the convex hull."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from cli.common import err_console
+    from hri_tools.atomic import write_text
+    from hri_tools.robot import RobotError, RobotModel, load_urdf
+    from hri_tools.robot.profile import checked_profile_yaml, main_chain
+    from hri_tools.robot.shape_fit import fit_robot
+
+    desc = load_urdf(urdf)
+    try:  # a profile needs the arm: refuse before fitting every link
+        base, tip = main_chain(desc)
+        chain: dict | None = {"base": base, "tip": tip}
+    except RobotError:
+        if output is not None:
+            raise
+        chain = None  # no arm: shapes without a profile chain
+    with Progress(TextColumn("fitting {task.description}"), BarColumn(), MofNCompleteColumn(),
+                  console=err_console, transient=True,
+                  disable=as_json or not err_console.is_terminal) as bar:
+        task = bar.add_task("", total=None)
+
+        def progress(done: int, total: int, link: str) -> None:
+            bar.update(task, completed=done, total=total, description=link)
+
+        fit = fit_robot(urdf, padding=padding, max_parts=max_per_link, min_gain=min_gain,
+                        seed=seed, progress=progress)
+    command = " ".join(["hri robot shapes", Path(urdf).name]
+                       + ([f"--padding {padding:g}"] if padding else [])
+                       + ([f"--max-per-link {max_per_link}"] if max_per_link != 3 else [])
+                       + ([f"--min-gain {min_gain:g}"] if min_gain != 0.2 else [])
+                       + ([f"--seed {seed}"] if seed else []))
+    if output is not None:  # validated by the configuration loader before writing
+        write_text(output, checked_profile_yaml(fit, desc, command))
+    if plot_path is not None:
+        from hri_tools.robot.shape_plot import plot_fit
+
+        plot_fit(fit, RobotModel(desc), plot_path, seed=seed)
+    links = [{"link": lf.link, "source": lf.source, "kinds": list(lf.kinds),
+              "segments": len(lf.cylinders), "coverage": lf.coverage, "samples": lf.samples,
+              "hull_volume": lf.hull_volume, "shapes_volume": lf.shapes_volume,
+              "volume_ratio": lf.volume_ratio} for lf in fit.links]
+    if as_json:
+        emit_json({"urdf": str(Path(urdf).resolve()), "robot": desc.name, "padding": padding,
+                   "seed": seed, "chain": chain, "links": links,
+                   "no_geometry": list(fit.skipped), "segments": _fit_rows(fit),
+                   "output": output, "plot": plot_path})
+        return
+    t = Table(title=f"{desc.name}: fitted segments per link (link frames)")
+    for col in ("link", "geometry", "segments", "coverage (%)", "hull (cm³)",
+                "shapes (cm³)", "volume ratio"):
+        t.add_column(col, justify="left" if col in ("link", "geometry") else "right")
+    for row in links:
+        t.add_row(row["link"], f"{row['source']}: {', '.join(row['kinds'])}",
+                  str(row["segments"]), f"{100 * row['coverage']:.2f}",
+                  f"{1e6 * row['hull_volume']:.0f}", f"{1e6 * row['shapes_volume']:.0f}",
+                  "—" if row["volume_ratio"] is None else f"{row['volume_ratio']:.2f}")
+    console.print(t)
+    if fit.skipped:
+        console.print(f"no geometry (no segment): {', '.join(fit.skipped)}")
+    if chain is not None:
+        console.print(f"chain [cyan]arm[/cyan]: {chain['base']} → {chain['tip']}")
+    for path, what in ((output, "profile"), (plot_path, "figure")):
+        if path is not None:
+            console.print(f"{what} written to {path}")

@@ -6,22 +6,20 @@ import click
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from cli.common import console, emit_json, err_console
-from hri_tools import config as cfg
-from hri_tools.sim.record import parse_resolution, record
-from hri_tools.sim.scenarios import list_scenarios
+from cli.common import POSITIVE, SEED, console, emit_json, err_console, writes_outputs
 
 
 @click.command("record")
+@writes_outputs(inputs=("scenario", "config_path"), files=("output",))
 @click.option("--scenario", "scenario", required=True,
               help="Bundled scenario name (see `hri scenarios`) or a scenario .yaml file.")
 @click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
               help="Log to write (.mcap).")
-@click.option("--duration", type=float, default=None,
+@click.option("--duration", type=POSITIVE, default=None,
               help="Seconds to record (default: the scenario's duration).")
 @click.option("--resolution", default="320x240", show_default=True,
               help="Depth and RGB resolution: 320x240 or 640x480.")
-@click.option("--seed", type=int, default=0, show_default=True,
+@click.option("--seed", type=SEED, default=0, show_default=True,
               help="Seed of the sensor noise; the same seed gives the same bytes.")
 @click.option("--no-rgb", "no_rgb", is_flag=True, help="Do not render or log the RGB camera.")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
@@ -40,6 +38,9 @@ def record_cmd(scenario: str, output: str, duration: float | None, resolution: s
 
     Scripted robot motion by default; with --controller, the dissertation's
     controller closes the loop through the synthetic Kinect (as in §4.4)."""
+    from hri_tools import config as cfg
+    from hri_tools.sim.record import parse_resolution, record
+
     if not controller and (method is not None or no_avoidance):
         raise click.UsageError("--method and --no-avoidance need --controller")
     res = parse_resolution(resolution)
@@ -81,6 +82,8 @@ def record_cmd(scenario: str, output: str, duration: float | None, resolution: s
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 def scenarios_cmd(as_json: bool) -> None:
     """The bundled scenarios: Table 3.1's simulations, the experiments, calibration."""
+    from hri_tools.sim.scenarios import list_scenarios
+
     rows = [s.summary() for s in list_scenarios()]
     if as_json:
         emit_json(rows)
@@ -94,6 +97,3 @@ def scenarios_cmd(as_json: bool) -> None:
         t.add_row(r["name"], r["task"], r["control"], "+".join(r["avoidance"]) or "-", obs,
                   f"{r['duration']:g}")
     console.print(t)
-
-
-COMMANDS = [record_cmd, scenarios_cmd]

@@ -2,8 +2,11 @@
 
 Defaults are the dissertation's values (method spec §3.5, §5, §7) and the
 stand-in's choices. A user YAML file is merged over the defaults key by key;
-unknown keys, wrong types and out-of-range values raise :class:`ConfigError`
-naming the dotted key (``controller.k_p``).
+unknown keys, wrong types, non-finite numbers (``.inf``, ``.nan``) and
+out-of-range values raise :class:`ConfigError` naming the dotted key
+(``controller.k_p``) and the range; sizes are capped (:data:`MAX_SHAPES`,
+:data:`MAX_IMAGE_SIDE`). The file is read by :mod:`hri_tools.yaml_io` (no
+aliases, bounded depth, UTF-8).
 """
 
 from __future__ import annotations
@@ -11,27 +14,65 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
+from hri_tools.errors import InputError, short
 
-from hri_tools.errors import InputError
+#: Largest λ × bounding segments: the filters allocate shapes × points per frame.
+MAX_SHAPES = 5000
+#: Largest camera width or height (px).
+MAX_IMAGE_SIDE = 4096
+#: Smallest non-zero voxel (m): a finer grid buys nothing at the Kinect's resolution and
+#: multiplies the cloud the controller sees (the voxel keys themselves overflow only
+#: below about 2 µm over a 4 m scene; perception refuses that).
+MIN_VOXEL = 1e-3
 
 
 class ConfigError(InputError):
-    """A configuration file or value is invalid."""
+    """A configuration file or value is invalid (``.key``: the dotted key, when known)."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
 
 
-def _positive(v: float) -> bool:
-    return v > 0
+@dataclass(frozen=True)
+class Range:
+    """An allowed interval ``lo .. hi`` (``None``: unbounded), ends open or closed."""
+
+    lo: float | None = None
+    hi: float | None = None
+    open_lo: bool = False
+    open_hi: bool = False
+
+    def __call__(self, v: float) -> bool:
+        if self.lo is not None and (v <= self.lo if self.open_lo else v < self.lo):
+            return False
+        return not (self.hi is not None and (v >= self.hi if self.open_hi else v > self.hi))
+
+    def __str__(self) -> str:
+        parts = []
+        if self.lo is not None:
+            parts.append(f"{'>' if self.open_lo else '≥'} {self.lo:g}")
+        if self.hi is not None:
+            parts.append(f"{'<' if self.open_hi else '≤'} {self.hi:g}")
+        return "must be " + " and ".join(parts)
 
 
-def _non_negative(v: float) -> bool:
-    return v >= 0
+_positive = Range(0.0, open_lo=True)
+_non_negative = Range(0.0)
+
+
+def _voxel(v: float) -> bool:
+    return v == 0 or MIN_VOXEL <= v <= 1.0
+
+
+_voxel.__doc__ = f"must be 0 (off) or {MIN_VOXEL:g} .. 1 m"
 
 
 def _f(default: float, check: Any = None, doc: str = "") -> Any:
@@ -42,14 +83,20 @@ def _f(default: float, check: Any = None, doc: str = "") -> Any:
 class Segment:
     """A bounding segment for filters and avoidance.
 
-    From the origin of ``link``'s frame to the origin of ``end``'s frame, with
-    ``radius`` (m) around the axis. Both origins lie on joint axes, so the
-    segment is rigid with ``link``.
+    From the point ``offset`` of ``link``'s frame to the point ``end_offset`` of
+    ``end``'s frame (both default to the frame origins, which lie on joint axes, so
+    the segment is rigid with ``link``), with ``radius`` (m) around the axis. Shapes
+    fitted by ``hri robot shapes`` have ``end`` = ``link`` and both points in that
+    link's frame.
     """
 
     link: str
     end: str
-    radius: float = _f(0.05, _positive)
+    radius: float = _f(0.05, Range(0.0, 1.0, open_lo=True), "m")
+    offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0], metadata={
+        "len": 3, "abs_max": 10.0, "doc": "first end, in link's frame (m)"})
+    end_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0], metadata={
+        "len": 3, "abs_max": 10.0, "doc": "second end, in end's frame (m)"})
 
 
 def _default_segments() -> dict[str, Segment]:
@@ -92,19 +139,20 @@ class RobotConfig:
     chains: dict[str, ChainConfig] = field(default_factory=_default_chains)
     segments: dict[str, Segment] = field(default_factory=_default_segments)
     target_link: str = "arm_left_target"
-    target_radius: float = _f(0.04, _positive, "calibration target sphere radius (m)")
+    target_radius: float = _f(0.04, Range(0.0, 1.0, open_lo=True),
+                              "calibration target sphere radius (m)")
 
 
 @dataclass(frozen=True)
 class CameraConfig:
     """A pinhole camera: resolution and intrinsics (px)."""
 
-    width: int = 320
-    height: int = 240
-    fx: float = _f(287.9, _positive)
-    fy: float = _f(287.9, _positive)
-    cx: float = 157.25
-    cy: float = 117.75
+    width: int = _f(320, Range(1, MAX_IMAGE_SIDE))
+    height: int = _f(240, Range(1, MAX_IMAGE_SIDE))
+    fx: float = _f(287.9, Range(0.0, 1e5, open_lo=True))
+    fy: float = _f(287.9, Range(0.0, 1e5, open_lo=True))
+    cx: float = _f(157.25, Range(0.0, MAX_IMAGE_SIDE), "principal point, within the image")
+    cy: float = _f(117.75, Range(0.0, MAX_IMAGE_SIDE), "principal point, within the image")
 
 
 def _rgb_default() -> CameraConfig:
@@ -117,18 +165,22 @@ class SensorConfig:
 
     depth: CameraConfig = field(default_factory=CameraConfig)
     rgb: CameraConfig = field(default_factory=_rgb_default)
-    rate_hz: float = _f(30.0, _positive)
-    min_range: float = _f(0.4, _positive, "closer readings are 0 (m)")
-    max_range: float = _f(4.0, _positive, "farther readings are 0 (m)")
-    noise_a: float = _f(0.0012, _non_negative, "σ_z = a + b (z − 0.4)² (m)")
-    noise_b: float = _f(0.0019, _non_negative)
-    disparity_step: float = _f(2.85e-3, _non_negative, "depth resolution k z² (m)")
+    rate_hz: float = _f(30.0, Range(0.0, 1000.0, open_lo=True))
+    min_range: float = _f(0.4, Range(0.0, 65.535, open_lo=True), "closer readings are 0 (m)")
+    max_range: float = _f(4.0, Range(0.0, 65.535, open_lo=True),
+                          "farther readings are 0 (m); ≤ 65.535, the uint16 mm range")
+    noise_a: float = _f(0.0012, Range(0.0, 1.0), "σ_z = a + b (z − 0.4)² (m)")
+    noise_b: float = _f(0.0019, Range(0.0, 1.0))
+    disparity_step: float = _f(2.85e-3, Range(0.0, 1.0), "depth resolution k z² (m)")
     t_cd: list[float] = field(default_factory=lambda: [0.025, 0.0, 0.0],
-                              metadata={"len": 3, "doc": "RGB → depth offset (m)"})
+                              metadata={"len": 3, "abs_max": 1.0,
+                                        "doc": "RGB → depth offset (m)"})
     position: list[float] = field(default_factory=lambda: [2.25, 0.0, 0.96],
-                                  metadata={"len": 3, "doc": "camera in base frame (m)"})
+                                  metadata={"len": 3, "abs_max": 100.0,
+                                            "doc": "camera in base frame (m)"})
     look_at: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.96],
-                                 metadata={"len": 3, "doc": "point the camera faces (m)"})
+                                 metadata={"len": 3, "abs_max": 100.0,
+                                           "doc": "point the camera faces (m)"})
 
 
 @dataclass(frozen=True)
@@ -137,46 +189,56 @@ class FilterConfig:
 
     method: str = field(default="spheres",
                         metadata={"choices": ("spheres", "cylinders", "ellipsoids")})
-    lam: int = field(default=5, metadata={"check": _positive, "doc": "shapes per link (λ)"})
-    padding: float = _f(0.0, _non_negative, "added to every link radius (m)")
+    lam: int = field(default=5, metadata={"check": _positive, "doc": "shapes per link (λ); "
+                                          f"λ × segments ≤ {MAX_SHAPES}"})
+    padding: float = _f(0.0, Range(0.0, 1.0), "added to every link radius (m)")
     padding_per_link: dict[str, float] = field(default_factory=dict)
-    reach_margin: float = _f(0.6, _non_negative, "keep points within this of the shapes (m)")
-    voxel: float = _f(0.02, _non_negative, "voxel size for downsampling (m); 0 = off")
+    reach_margin: float = _f(0.6, Range(0.0, 10.0), "keep points within this of the shapes (m)")
+    voxel: float = _f(0.02, _voxel, "voxel size for downsampling (m); 0 = off")
     cylinder_caps: bool = field(default=True, metadata={
         "doc": "lengthen each cylinder by its radius at both ends (false: Algorithm II "
                "exactly as Observation 1 reads)"})
     workspace: bool = field(default=True, metadata={
         "doc": "drop points outside the robot's workspace ball first (§4.3.3)"})
-    threads: int = field(default=1, metadata={"check": _positive,
+    threads: int = field(default=1, metadata={"check": Range(1, 256),
                                                "doc": "threads of the filter kernels"})
     min_height: float = field(default=0.05, metadata={
+        "check": Range(-10.0, 10.0),
         "doc": "obstacle points lower than this (the floor, m) are background"})
+    neighbour_radius: float = _f(0.08, Range(0.0, 1.0, open_lo=True), "an obstacle point "
+                                 "needs min_neighbours other kept points within this (m)")
+    min_neighbours: int = field(default=3, metadata={
+        "check": Range(0, 1000), "doc": "fewer neighbours: an isolated pixel, not an "
+                                        "obstacle (0 = keep every point)"})
 
 
 @dataclass(frozen=True)
 class ControllerConfig:
     """The kinematic controller (§3.5 of the method spec)."""
 
-    k_p: float = _f(50.0, _positive, "position gain K_p (1/s)")
-    k_o: float = _f(0.05, _positive, "orientation gain K_o (rad/s)")
-    k_lo: float = _f(0.05, _non_negative, "link repulsion gain k_LO")
-    eta_lim: float = _f(0.6, _positive, "link influence distance, plus the link radius (m)")
-    v_max: float = _f(0.35, _non_negative, "EE repulsion peak speed (m/s)")
-    rho: float = _f(0.6, _positive, "EE influence distance ρ (m)")
-    b: float = _f(9.0, _positive, "EE repulsion shape factor")
-    fdot_r_max: float = _f(1.0, _positive, "ḟ_r,max (m/s)")
-    c: float = _f(9.0, _positive, "direction-change shape factor")
+    k_p: float = _f(50.0, _positive, "position gain K_p (1/s); K_p / rate_hz ≤ 1")
+    k_o: float = _f(0.05, _positive, "orientation gain K_o (rad/s); K_o / rate_hz ≤ 1")
+    k_lo: float = _f(0.05, Range(0.0, 1e3), "link repulsion gain k_LO")
+    eta_lim: float = _f(0.6, Range(0.0, 10.0, open_lo=True),
+                        "link influence distance, plus the link radius (m)")
+    v_max: float = _f(0.35, Range(0.0, 10.0), "EE repulsion peak speed (m/s)")
+    rho: float = _f(0.6, Range(0.0, 10.0, open_lo=True), "EE influence distance ρ (m)")
+    b: float = _f(9.0, Range(0.0, 1e3, open_lo=True), "EE repulsion shape factor")
+    fdot_r_max: float = _f(1.0, Range(0.0, 10.0, open_lo=True), "ḟ_r,max (m/s)")
+    c: float = _f(9.0, Range(0.0, 1e3, open_lo=True), "direction-change shape factor")
     p0: list[float] = field(default_factory=lambda: [0.816, 0.656, 1.337],
-                            metadata={"len": 3, "doc": "initial EE position (m)"})
-    rate_hz: float = _f(500.0, _positive, "control loop rate")
+                            metadata={"len": 3, "abs_max": 10.0,
+                                      "doc": "initial EE position (m)"})
+    rate_hz: float = _f(500.0, Range(0.0, 1e4, open_lo=True), "control loop rate (Hz)")
     task: str = field(default="pose", metadata={"choices": ("position", "pose")})
     obstacles: str = field(default="nearest", metadata={"choices": ("nearest", "sum")})
-    min_manipulability: float = _f(1e-3, _non_negative, "stop below this w(θ)")
-    damping: float = _f(0.0, _non_negative, "damped least squares factor; 0 = off")
-    velocity_limit_scale: float = _f(1.0, _positive, "fraction of the URDF velocity limits")
-    near_limit_margin: float = _f(0.1, _non_negative,
+    min_manipulability: float = _f(1e-3, Range(0.0, 1.0), "stop below this w(θ)")
+    damping: float = _f(0.0, Range(0.0, 10.0), "damped least squares factor; 0 = off")
+    velocity_limit_scale: float = _f(1.0, Range(0.0, 1.0, open_lo=True),
+                                     "fraction of the URDF velocity limits")
+    near_limit_margin: float = _f(0.1, Range(0.0, 1.0),
                                   "half-range fraction that raises NEAR_JOINT_LIMIT")
-    switch_hysteresis: float = _f(0.0, _non_negative, "tracking resumes at ρ + this (m)")
+    switch_hysteresis: float = _f(0.0, Range(0.0, 10.0), "tracking resumes at ρ + this (m)")
 
 
 @dataclass(frozen=True)
@@ -206,13 +268,15 @@ def _build(tp: Any, value: Any, path: str, base: Any) -> Any:
     origin = typing.get_origin(tp)
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
-            raise ConfigError(f"{path or 'config'}: expected a mapping, got {value!r}")
+            raise ConfigError(f"{path or 'config'}: expected a mapping, got {short(value)}",
+                              path)
         hints = typing.get_type_hints(tp)
         names = {f.name: f for f in dataclasses.fields(tp)}
         unknown = sorted(set(value) - set(names))
         if unknown:
             where = f"{path}." if path else ""
-            raise ConfigError(f"{where}{unknown[0]}: unknown key (known: {', '.join(names)})")
+            raise ConfigError(f"{where}{short(unknown[0])[1:-1][:60]}: unknown key "
+                              f"(known: {', '.join(names)})", f"{where}{unknown[0]}")
         kwargs = {}
         for name, f in names.items():
             key = f"{path}.{name}" if path else name
@@ -227,7 +291,7 @@ def _build(tp: Any, value: Any, path: str, base: Any) -> Any:
     if origin is dict:
         _, vtp = typing.get_args(tp)
         if not isinstance(value, dict):
-            raise ConfigError(f"{path}: expected a mapping, got {value!r}")
+            raise ConfigError(f"{path}: expected a mapping, got {short(value)}", path)
         out = dict(base) if base else {}
         for k, v in value.items():
             out[str(k)] = _build(vtp, v, f"{path}.{k}", out.get(str(k)))
@@ -235,25 +299,33 @@ def _build(tp: Any, value: Any, path: str, base: Any) -> Any:
     if origin is list:
         (etp,) = typing.get_args(tp)
         if not isinstance(value, list):
-            raise ConfigError(f"{path}: expected a list, got {value!r}")
+            raise ConfigError(f"{path}: expected a list, got {short(value)}", path)
         return [_build(etp, v, f"{path}[{i}]", None) for i, v in enumerate(value)]
     if origin in (typing.Union, types.UnionType):
         raise ConfigError(f"{path}: unsupported type")  # pragma: no cover
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{path}: expected a number, got {value!r}")
-        return float(value)
+            raise ConfigError(f"{path}: expected a number, got {short(value)}", path)
+        try:
+            x = float(value)
+        except OverflowError:
+            x = math.inf
+        if not math.isfinite(x):
+            raise ConfigError(f"{path}: expected a finite number, got {short(value)}", path)
+        return x
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{path}: expected an integer, got {value!r}")
+            raise ConfigError(f"{path}: expected an integer, got {short(value)}", path)
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{path}: expected true or false, got {value!r}")
+            raise ConfigError(f"{path}: expected true or false, got {short(value)}", path)
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{path}: expected a string, got {value!r}")
+            raise ConfigError(f"{path}: expected a string, got {short(value)}", path)
+        if len(value) > 4096:
+            raise ConfigError(f"{path}: string longer than 4096 characters", path)
         return value
     raise ConfigError(f"{path}: unsupported type {_type_name(tp)}")  # pragma: no cover
 
@@ -270,41 +342,113 @@ def _check(f: dataclasses.Field, v: Any, key: str) -> None:
     meta = f.metadata
     check = meta.get("check")
     if check is not None and not check(v):
-        raise ConfigError(f"{key}: value {v!r} out of range")
+        why = (str(check) if check.hi is not None else "") if isinstance(check, Range) \
+            else (check.__doc__ or "")
+        raise ConfigError(f"{key}: value {short(v)} out of range" + (f" ({why})" if why else ""),
+                          key)
     if "choices" in meta and v not in meta["choices"]:
-        raise ConfigError(f"{key}: {v!r} is not one of {', '.join(meta['choices'])}")
+        raise ConfigError(f"{key}: {short(v)} is not one of {', '.join(meta['choices'])}", key)
     if "len" in meta and len(v) != meta["len"]:
-        raise ConfigError(f"{key}: expected {meta['len']} values, got {len(v)}")
+        raise ConfigError(f"{key}: expected {meta['len']} values, got {len(v)}", key)
+    bound = meta.get("abs_max")
+    if bound is not None and any(abs(x) > bound for x in v):
+        raise ConfigError(f"{key}: value {short(v)} out of range (|x| ≤ {bound:g})", key)
 
 
 def from_dict(data: dict[str, Any] | None, base: Config | None = None) -> Config:
     """Merge ``data`` over ``base`` (default: the defaults) and validate."""
-    base = base if base is not None else Config()
-    cfg = _build(Config, data or {}, "", base)
-    for name, seg in cfg.robot.segments.items():
-        if not seg.link or not seg.end:
-            raise ConfigError(f"robot.segments.{name}: needs both 'link' and 'end'")
-    for name, pad in cfg.filter.padding_per_link.items():
-        if pad < 0:
-            raise ConfigError(f"filter.padding_per_link.{name}: value {pad!r} out of range")
+    base = _profile_base(data, base if base is not None else Config())
+    cfg = _profile_defaults(_build(Config, data or {}, "", base))
+    _check_whole(cfg)
     return cfg
+
+
+def _profile_base(data: Any, base: Config) -> Config:
+    """When ``data`` sets ``robot.urdf`` to another robot than ``base``'s, that robot's
+    chains, segments, controlled chain and target come from ``data`` alone: nothing of
+    the bundled stand-in's is merged in."""
+    robot = data.get("robot") if isinstance(data, dict) else None
+    urdf = robot.get("urdf") if isinstance(robot, dict) else None
+    if not isinstance(urdf, str) or not urdf or urdf == base.robot.urdf:
+        return base
+    return dataclasses.replace(base, robot=dataclasses.replace(
+        base.robot, chains={}, segments={}, controlled_chain="", target_link=""))
+
+
+def _profile_defaults(cfg: Config) -> Config:
+    """A URDF profile's unset controlled chain is its only chain; its unset target link
+    is the controlled chain's tip."""
+    r = cfg.robot
+    if not r.urdf:
+        return cfg
+    if not r.chains:
+        raise ConfigError(f"robot.chains: none given for robot.urdf {short(r.urdf)} (`hri robot "
+                          "shapes URDF -o robot.yaml` writes a profile)", "robot.chains")
+    chain = r.controlled_chain or (next(iter(r.chains)) if len(r.chains) == 1 else "")
+    target = r.target_link or (r.chains[chain].tip if chain in r.chains else "")
+    return dataclasses.replace(cfg, robot=dataclasses.replace(
+        r, controlled_chain=chain, target_link=target))
+
+
+def check_lam(lam: int, segments: int, key: str = "filter.lam") -> None:
+    """Refuse λ × ``segments`` above :data:`MAX_SHAPES` (the filters' memory grows with it)."""
+    if lam < 1 or lam * max(segments, 1) > MAX_SHAPES:
+        raise ConfigError(f"{key}: λ = {lam} × {segments} segments exceeds the cap of "
+                          f"{MAX_SHAPES} shapes (MAX_SHAPES)" if lam >= 1 else
+                          f"{key}: λ = {lam} must be ≥ 1", key)
+
+
+def _check_whole(cfg: Config) -> None:
+    """Rules across keys: segments named, chains known, ranges ordered, caps."""
+    r = cfg.robot
+    for name, seg in r.segments.items():
+        if not seg.link or not seg.end:
+            raise ConfigError(f"robot.segments.{name}: needs both 'link' and 'end'",
+                              f"robot.segments.{name}")
+    for name, ch in r.chains.items():
+        if not ch.base or not ch.tip:
+            raise ConfigError(f"robot.chains.{name}: needs both 'base' and 'tip'",
+                              f"robot.chains.{name}")
+    if r.controlled_chain not in r.chains:
+        raise ConfigError(f"robot.controlled_chain: unknown chain {short(r.controlled_chain)} "
+                          f"(known: {', '.join(r.chains) or 'none'})", "robot.controlled_chain")
+    for name, pad in cfg.filter.padding_per_link.items():
+        if not 0 <= pad <= 1.0:
+            raise ConfigError(f"filter.padding_per_link.{name}: value {short(pad)} out of "
+                              "range (must be ≥ 0 and ≤ 1)", f"filter.padding_per_link.{name}")
+    check_lam(cfg.filter.lam, len(r.segments))
+    s = cfg.sensor
+    if not s.min_range < s.max_range:
+        raise ConfigError(f"sensor.min_range: {s.min_range:g} m must be below sensor.max_range "
+                          f"({s.max_range:g} m)", "sensor.min_range")
+    for cam_name in ("depth", "rgb"):
+        cam = getattr(s, cam_name)
+        for axis, size in (("cx", cam.width), ("cy", cam.height)):
+            v = getattr(cam, axis)
+            if not 0 <= v <= size:
+                key = f"sensor.{cam_name}.{axis}"
+                raise ConfigError(f"{key}: value {v:g} px out of range (must lie in the image, "
+                                  f"0 .. {size})", key)
+    c = cfg.controller
+    for gain in ("k_p", "k_o"):
+        if getattr(c, gain) > c.rate_hz:
+            key = f"controller.{gain}"
+            raise ConfigError(f"{key}: value {getattr(c, gain):g} out of range ({gain} / "
+                              f"controller.rate_hz = {getattr(c, gain) / c.rate_hz:.3g} "
+                              "must be ≤ 1: the discrete loop would overshoot)", key)
 
 
 def load(path: str | Path | None = None) -> Config:
     """Load a YAML configuration file merged over the defaults; ``None`` = defaults."""
+    from hri_tools import yaml_io
+
     if path is None:
         return Config()
     p = Path(path)
     try:
-        text = p.read_text()
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ConfigError(f"{p}: not valid YAML{where}") from None
+        data = yaml_io.load(p)
+    except yaml_io.YamlError as exc:
+        raise ConfigError(str(exc)) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -312,9 +456,11 @@ def load(path: str | Path | None = None) -> Config:
     try:
         return from_dict(data)
     except ConfigError as exc:
-        raise ConfigError(f"{p}: {exc}") from None
+        raise ConfigError(f"{p}: {exc}", exc.key) from None
 
 
 def to_yaml(cfg: Config) -> str:
     """The configuration as YAML text (keys in schema order)."""
+    import yaml
+
     return yaml.safe_dump(cfg.to_dict(), sort_keys=False)

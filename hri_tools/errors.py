@@ -18,3 +18,16 @@ class InputError(HriError):
 
 class CheckFailedError(HriError):
     """A check ran and failed (exit 1)."""
+
+
+def short(value: object, limit: int = 60) -> str:
+    """``repr(value)`` cut to about ``limit`` characters, for quoting a value in an error
+    (a huge or deeply nested value never floods the message)."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxstring = r.maxother = limit
+    r.maxlist = r.maxtuple = r.maxdict = r.maxset = 6
+    r.maxlevel = 3
+    text = r.repr(value)
+    return text if len(text) <= 2 * limit else text[: 2 * limit - 3] + "..."

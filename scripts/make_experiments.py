@@ -4,13 +4,17 @@
     .venv/bin/python scripts/make_experiments.py --noise     # also record them with noise
 
 Writes docs/img/experiments/<exp>_{distances,errors,ee_position}.png and prints the
-markdown table of docs/experiments.md. ``--noise`` first records exp1-exp3 in closed
-loop with the Kinect's noise model (as ``hri record --scenario expN --controller``
-does) into a temporary folder, and prints their table too.
+markdown tables of docs/experiments.md: the numbers, and per experiment whether the
+run shows what the dissertation says: the ``claims`` that ``hri replay --compare
+avoidance`` writes into metrics.json (:func:`hri_tools.replay.claims.experiment_claims`).
+``--noise`` first records exp1-exp3 in closed loop with the Kinect's noise model
+(as ``hri record --scenario expN --controller`` does) into a temporary folder, and
+prints their tables too.
 """
 
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 import tempfile
@@ -33,10 +37,16 @@ def table(logs: dict[str, Path], img: Path | None) -> str:
     rows = ["| experiment | run | true min distance (mm) | min EE-obstacle, cloud (mm) | "
             "final error (mm) | regulating (s) | switches | local minima | task done |",
             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+    checks = ["| experiment | the dissertation says / the test needs | this run shows it | how |",
+              "| --- | --- | --- | --- |"]
     for name, log in logs.items():
         with tempfile.TemporaryDirectory() as tmp:
             s = run_job(ReplayJob(str(log), tmp, Config(), ReplayOptions(), "avoidance",
                                   figures=img is not None, mcap=False))
+            full = json.loads((Path(tmp) / "metrics.json").read_text())
+            for c in full.get("claims", []):
+                checks.append(f"| {name} | {c['claim']} | {'**yes**' if c['shown'] else '**no**'} "
+                              f"| {c['detail']} |")
             if img is not None:
                 img.mkdir(parents=True, exist_ok=True)
                 for fig in ("distances", "errors", "ee_position"):
@@ -48,7 +58,7 @@ def table(logs: dict[str, Path], img: Path | None) -> str:
                         f"{_mm(h['final_position_error'])} | {h['regulating_s']:.1f} | "
                         f"{h['switches']} | {h['local_minima']} | "
                         f"{'yes' if h['task_completed'] else 'no'} |")
-    return "\n".join(rows)
+    return "\n".join(rows) + "\n\n" + "\n".join(checks)
 
 
 def main() -> int:

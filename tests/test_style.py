@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import ast
 import re
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The library's one module allowed to import the CLI: ``python -m hri_tools`` is the
+#: program's entry point, not library code.
+ENTRY_POINT = ROOT / "hri_tools" / "__main__.py"
 
 
 def test_ruff_clean():
@@ -16,14 +21,46 @@ def test_ruff_clean():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
+def _imports(path: Path, package: str | None = None) -> Iterator[tuple[int, str]]:
+    """``(line, module)`` for every import in ``path``: ``import a.b``, ``from a import
+    b`` (as ``a`` and ``a.b``, b may be a submodule), ``from .x import y`` resolved
+    against ``package`` (default: the path's own)."""
+    if package is None:
+        package = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                yield node.lineno, a.name
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*parts, base] if base else parts)
+            yield node.lineno, base
+            for a in node.names:
+                yield node.lineno, f"{base}.{a.name}"
+
+
+def test_imports_are_parsed_with_every_spelling(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text("import hri_tools.logs\nfrom hri_tools import sim as s\n"
+                     "def f():\n    from . import replay\n    import cli.main\n")
+    found = {m for _, m in _imports(probe, "hri_tools")}
+    assert {"hri_tools.logs", "hri_tools.sim", "hri_tools.replay", "cli.main"} <= found
+
+
 def test_library_never_prints_nor_imports_cli():
     bad = []
     for path in (ROOT / "hri_tools").rglob("*.py"):
-        text = path.read_text()
-        for n, line in enumerate(text.splitlines(), 1):
-            code = line.split("#", 1)[0]
-            if re.search(r"(?<![\w.])print\(", code) or re.match(r"\s*(from|import) cli\b", code):
-                bad.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+                    and node.func.id == "print":
+                bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: print(")
+        if path == ENTRY_POINT:
+            continue
+        for n, module in _imports(path):
+            if module == "cli" or module.startswith("cli."):
+                bad.append(f"{path.relative_to(ROOT)}:{n}: imports {module}")
     assert not bad, "\n".join(bad)
 
 
@@ -43,8 +80,8 @@ def test_imports_follow_the_data_flow():
     bad = []
     for pkg, banned in forbidden.items():
         for path in (ROOT / "hri_tools" / pkg).rglob("*.py"):
-            for line in path.read_text().splitlines():
-                m = re.match(r"\s*(?:from|import) hri_tools\.(\w+)", line)
+            for n, module in _imports(path):
+                m = re.match(r"hri_tools\.(\w+)", module)
                 if m and m.group(1) in banned:
-                    bad.append(f"{path.relative_to(ROOT)}: {line.strip()}")
-    assert not bad, "\n".join(bad)
+                    bad.append(f"{path.relative_to(ROOT)}:{n}: {module}")
+    assert not bad, "\n".join(sorted(set(bad)))

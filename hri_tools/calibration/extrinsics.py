@@ -25,6 +25,7 @@ from hri_tools.atomic import write_text
 from hri_tools.calibration import so3
 from hri_tools.calibration.covariance import compose_covariance, sigmas
 from hri_tools.calibration.errors import ExtrinsicsError
+from hri_tools.errors import short
 from hri_tools.geometry import quaternion
 from hri_tools.geometry.transforms import homogeneous
 
@@ -36,6 +37,8 @@ BASE_FRAME = "base_link"
 RGB_FRAME = "camera_rgb_optical_frame"
 DEPTH_FRAME = "camera_depth_optical_frame"
 TOL = 1e-6
+#: Largest magnitude of a translation (m) or a calibration figure: beyond it, a typo.
+MAX_ABS = 1e3
 
 
 def t_cd_from_offset(offset: ArrayLike = (0.025, 0.0, 0.0)) -> Array:
@@ -131,8 +134,11 @@ def _vector(d: Any, key: str, n: int, where: str) -> Array:
         v = np.asarray(d[key], dtype=float)
     except (TypeError, ValueError):
         raise ExtrinsicsError(f"{where}.{key}: not a list of numbers") from None
-    if v.shape != (n,) or not np.all(np.isfinite(v)):
-        raise ExtrinsicsError(f"{where}.{key}: expected {n} finite numbers")
+    except OverflowError:
+        raise ExtrinsicsError(f"{where}.{key}: expected {n} finite numbers") from None
+    if v.shape != (n,) or not np.all(np.isfinite(v)) or np.any(np.abs(v) > MAX_ABS):
+        raise ExtrinsicsError(f"{where}.{key}: expected {n} finite numbers within "
+                              f"±{MAX_ABS:g}")
     return v
 
 
@@ -141,7 +147,7 @@ def _transform(d: Any, where: str, parent: str, child: str) -> Array:
         raise ExtrinsicsError(f"{where}: expected a mapping")
     for key, want in (("parent", parent), ("child", child)):
         if key in d and d[key] != want:
-            raise ExtrinsicsError(f"{where}.{key}: expected {want!r}, got {d[key]!r}")
+            raise ExtrinsicsError(f"{where}.{key}: expected {want!r}, got {short(d[key])}")
     t = _vector(d, "translation", 3, where)
     q = _vector(d, "rotation_wxyz", 4, where)
     if abs(np.linalg.norm(q) - 1.0) > TOL:
@@ -167,9 +173,10 @@ def from_dict(d: Any, where: str = "extrinsics") -> Extrinsics:
     if not isinstance(d, dict):
         raise ExtrinsicsError(f"{where}: top level must be a mapping")
     if d.get("format") != FORMAT:
-        raise ExtrinsicsError(f"{where}: format must be {FORMAT!r}, got {d.get('format')!r}")
+        raise ExtrinsicsError(f"{where}: format must be {FORMAT!r}, "
+                              f"got {short(d.get('format'))}")
     if d.get("version") != VERSION:
-        raise ExtrinsicsError(f"{where}: unsupported version {d.get('version')!r} "
+        raise ExtrinsicsError(f"{where}: unsupported version {short(d.get('version'))} "
                               f"(expected {VERSION})")
     tf = d.get("transforms")
     if not isinstance(tf, dict) or "T_bc" not in tf or "T_cd" not in tf:
@@ -191,25 +198,38 @@ def from_dict(d: Any, where: str = "extrinsics") -> Extrinsics:
         if cov is None or cov.shape != (6, 6) or not np.all(np.isfinite(cov)):
             raise ExtrinsicsError(f"{where}: uncertainty.T_bc.covariance must be 6×6 numbers")
     cal = d.get("calibration") or {}
+    if not isinstance(cal, dict):
+        raise ExtrinsicsError(f"{where}: calibration must be a mapping")
     rms = cal.get("rms_mm")
-    return Extrinsics(T_bc, T_cd, cov, str(cal.get("solver", "")),
-                      float("nan") if rms is None else float(rms),
-                      int(cal.get("n_observations", 0)), int(cal.get("n_inliers", 0)),
-                      str(cal.get("source", "")))
+    try:
+        rms_mm = float("nan") if rms is None else float(rms)
+        counts = [int(cal.get(k, 0)) for k in ("n_observations", "n_inliers")]
+    except (TypeError, ValueError, OverflowError):
+        raise ExtrinsicsError(f"{where}: calibration: rms_mm, n_observations and n_inliers "
+                              "must be numbers") from None
+    if not (rms is None or 0 <= rms_mm < MAX_ABS) or not all(0 <= c < 2**31 for c in counts):
+        raise ExtrinsicsError(f"{where}: calibration: rms_mm, n_observations and n_inliers "
+                              "must be finite and ≥ 0")
+    return Extrinsics(T_bc, T_cd, cov, str(cal.get("solver", ""))[:200], rms_mm, counts[0],
+                      counts[1], str(cal.get("source", ""))[:500])
 
 
 def load_extrinsics(path: str | Path) -> Extrinsics:
     """Read and validate an extrinsics file (YAML or JSON)."""
+    from hri_tools import yaml_io
+
     p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise ExtrinsicsError(f"{p}: cannot read: {exc.strerror}") from None
-    try:
-        data = json.loads(text) if p.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError):
-        raise ExtrinsicsError(f"{p}: not valid {'JSON' if p.suffix == '.json' else 'YAML'}") \
-            from None
+    try:  # capped size, strict UTF-8; YAML without aliases, bounded depth
+        text = yaml_io.read_text(p, max_bytes=1024 * 1024)
+        if p.suffix.lower() == ".json":
+            try:
+                data = json.loads(text)
+            except (json.JSONDecodeError, RecursionError, ValueError):
+                raise ExtrinsicsError(f"{p}: not valid JSON") from None
+        else:
+            data = yaml_io.loads(text, source=p)
+    except yaml_io.YamlError as exc:
+        raise ExtrinsicsError(str(exc)) from None
     return from_dict(data, str(p))
 
 

@@ -24,6 +24,7 @@ from hri_tools.atomic import write_text
 from hri_tools.calibration import depth_models, noise
 from hri_tools.calibration.errors import ObservationError
 from hri_tools.calibration.kinematics import target_positions
+from hri_tools.errors import short
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.robot.model import RobotModel
 
@@ -93,22 +94,28 @@ def _num(value: Any, where: str, row: int, col: str) -> float:
         x = float(value)
     except (TypeError, ValueError):
         raise ObservationError(f"{where}: row {row}, column {col}: not a number: "
-                               f"{value!r}") from None
+                               f"{short(value)}") from None
     if not np.isfinite(x):
-        raise ObservationError(f"{where}: row {row}, column {col}: not finite: {value!r}")
+        raise ObservationError(f"{where}: row {row}, column {col}: not finite: "
+                               f"{short(value)}")
     return x
 
 
 def _read_rows(path: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ObservationError(f"{path}: cannot read: {exc.strerror}") from None
+    from hri_tools import yaml_io
+
+    try:  # capped size, strict UTF-8 (the one reader of text inputs)
+        text = yaml_io.read_text(path, max_bytes=64 * 1024 * 1024)
+    except yaml_io.YamlError as exc:
+        raise ObservationError(str(exc)) from None
     if path.suffix.lower() == ".json":
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ObservationError(f"{path}: not valid JSON (line {exc.lineno})") from None
+        except (RecursionError, ValueError):  # nested too deep; a number too long
+            raise ObservationError(f"{path}: not valid JSON (nested too deep or a number "
+                                   "too long)") from None
         meta: dict[str, Any] = {}
         if isinstance(data, dict):
             meta = {k: v for k, v in data.items() if k != "observations"}

@@ -54,11 +54,35 @@ def residuals_png(sol: Solution, labels: tuple[str, ...] | None = None,
 
 
 def protocol_png(result: ProtocolResult) -> bytes:
-    """PNG: box plots of position and geodesic rotation error per solver, with the
-    dissertation's single-run values as dashed lines."""
+    """PNG. Top, Fig. 4.2: position- and orientation-error norms (‖φ̂ − φ‖, as the
+    dissertation) against the Newton iteration (4.9) from x0 = 0: median and
+    10th-90th percentile band over the trials, the dissertation's final values at
+    the last iteration, with their percentile among the trials. Bottom: box plots
+    of position and geodesic rotation error per solver, the dissertation's values
+    as dashed lines."""
     names = [s.solver for s in result.stats]
-    fig = Figure(figsize=(9.0, 4.2))
-    ax1, ax2 = fig.subplots(1, 2)
+    fig = Figure(figsize=(9.5, 7.6))
+    (ax3, ax4), (ax1, ax2) = fig.subplots(2, 2)
+    ok = ~result.failed["newton"]
+    pct = result.reported_percentile()
+    k = np.arange(result.iterations + 1)
+    for ax, curves, key, ref, unit in (
+            (ax3, result.newton_position, "position", 0.032, "position error ‖p̂ − p‖ (m)"),
+            (ax4, result.newton_euler, "orientation", 0.011,
+             "orientation error ‖φ̂ − φ‖ (rad)")):
+        v = curves[ok]
+        if len(v):
+            lo, med, hi = np.percentile(v, [10, 50, 90], axis=0)
+            ax.fill_between(k, lo, hi, color="tab:blue", alpha=0.25, lw=0,
+                            label="10th-90th percentile")
+            ax.plot(k, med, color="tab:blue", lw=1.5, label="median")
+        ax.plot([k[-1]], [ref], "o", color="tab:red",
+                label=f"dissertation (percentile {pct[key]:.0f})")
+        ax.set_yscale("log")
+        ax.set_xlabel("Newton iteration k")
+        ax.set_ylabel(unit)
+        ax.legend(fontsize=8)
+    ax3.set_title("Fig. 4.2: error against iteration (x0 = 0)", fontsize=10)
     for ax, data, ref, unit in ((ax1, result.position_errors, 0.032, "position error (m)"),
                                 (ax2, result.rotation_errors, 0.011, "rotation error (rad)")):
         vals = [data[s][~result.failed[s]] for s in names]

@@ -24,6 +24,7 @@ What the text leaves open, fixed here (and in docs/calibration.md):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -121,7 +122,23 @@ class ProtocolResult:
     position_errors: dict[str, Array] = field(compare=False)
     rotation_errors: dict[str, Array] = field(compare=False)
     failed: dict[str, NDArray[np.bool_]] = field(compare=False)
+    euler_errors: dict[str, Array] = field(compare=False, default_factory=dict)
+    newton_position: Array = field(compare=False, default_factory=lambda: np.zeros((0, 0)))
+    newton_euler: Array = field(compare=False, default_factory=lambda: np.zeros((0, 0)))
     reported: dict[str, object] = field(default_factory=lambda: dict(REPORTED))
+
+    def reported_percentile(self) -> dict[str, float]:
+        """Where the dissertation's printed run falls among the Newton (x0 = 0) trials
+        that did not fail: the percentage of them with an error at most the printed
+        one, position (0.032 m) and orientation ‖φ̂ − φ‖ (0.011 rad)."""
+        ok = ~self.failed["newton"]
+        out = {}
+        for key, data, ref in (("position", self.position_errors, REPORTED["position_error"]),
+                               ("orientation", self.euler_errors,
+                                REPORTED["orientation_error"])):
+            v = data["newton"][ok]
+            out[key] = float(100.0 * np.mean(v <= ref)) if len(v) else float("nan")
+        return out
 
 
 def _solve(name: str, trial: Trial, iterations: int, beta: float) -> Solution:
@@ -133,6 +150,23 @@ def _solve(name: str, trial: Trial, iterations: int, beta: float) -> Solution:
     if name == "closed-form":
         return solve_closed_form(trial.obs, check=False)
     return solve_robust(trial.obs, RobustOptions(), check=False)
+
+
+def iteration_errors(sol: Solution, iterations: int) -> tuple[Array, Array]:
+    """Fig. 4.2's curves for one Newton run: position-error norm ‖p_k − p‖ (m) and
+    orientation-error norm ‖φ_k − φ‖ (rad, :func:`euler_error`) of every iterate
+    k = 0 … ``iterations`` of (4.9); a run that stopped early keeps its last error."""
+    hist = np.asarray(sol.history, dtype=float).reshape(-1, 6)
+    pos = np.full(iterations + 1, np.nan)
+    eul = np.full(iterations + 1, np.nan)
+    for k, x in enumerate(hist[:iterations + 1]):
+        if np.all(np.isfinite(x)):
+            pos[k] = np.linalg.norm(x[:3] - TRUE_P)
+            eul[k] = euler_error(euler_zyx_to_matrix(x[3:]))
+    last = min(len(hist), iterations + 1) - 1
+    pos[last + 1:] = pos[last]
+    eul[last + 1:] = eul[last]
+    return pos, eul
 
 
 def _pct(x: Array, q: float) -> float:
@@ -152,10 +186,14 @@ def run_protocol(trials: int = 100, seed: int = 0, *, points: int = POINTS,
     rot = {s: np.full(trials, np.nan) for s in SOLVERS}
     failed = {s: np.zeros(trials, dtype=bool) for s in SOLVERS}
     unconv = {s: 0 for s in SOLVERS}
+    curve_p = np.full((trials, iterations + 1), np.nan)
+    curve_e = np.full((trials, iterations + 1), np.nan)
     for t in range(trials):
         trial = make_trial(np.random.default_rng([seed, t]), points, noise)
         for s in SOLVERS:
             sol = _solve(s, trial, iterations, beta)
+            if s == "newton":
+                curve_p[t], curve_e[t] = iteration_errors(sol, iterations)
             if sol.finite:
                 pos[s][t] = np.linalg.norm(sol.p - TRUE_P)
                 rot[s][t] = so3.angle(sol.R, R_true)
@@ -173,7 +211,7 @@ def run_protocol(trials: int = 100, seed: int = 0, *, points: int = POINTS,
                                  _pct(rot[s][ok], 50), _pct(rot[s][ok], 90),
                                  int(failed[s].sum()), unconv[s]))
     return ProtocolResult(trials, seed, points, noise, iterations, beta, tuple(stats),
-                          pos, rot, failed)
+                          pos, rot, failed, eul, curve_p, curve_e)
 
 
 def to_dict(result: ProtocolResult) -> dict[str, object]:
@@ -185,4 +223,30 @@ def to_dict(result: ProtocolResult) -> dict[str, object]:
         "truth": {"p_bc": TRUE_P.tolist(), "phi_bc": TRUE_PHI.tolist()},
         "solvers": [s.__dict__ for s in result.stats],
         "dissertation": result.reported,
+        **_percentile_json(result),
+        "fig_4_2": _curves(result),
     }
+
+
+def _percentile_json(result: ProtocolResult) -> dict[str, object]:
+    """``dissertation_percentile`` for strict JSON: a percentile with no trial to
+    rank against (every Newton trial failed) is null, and the reason is given."""
+    pct = result.reported_percentile()
+    out: dict[str, object] = {"dissertation_percentile": {
+        k: (v if math.isfinite(v) else None) for k, v in pct.items()}}
+    if not all(math.isfinite(v) for v in pct.values()):
+        out["dissertation_percentile_reason"] = "every Newton (x0 = 0) trial failed"
+    return out
+
+
+def _curves(result: ProtocolResult) -> dict[str, object]:
+    """Fig. 4.2 in numbers: per Newton iteration, the median and the 10th/90th
+    percentiles over the trials that did not fail."""
+    ok = ~result.failed["newton"]
+    out: dict[str, object] = {"solver": "newton", "iteration": list(range(result.iterations + 1))}
+    for key, c in (("position_error", result.newton_position),
+                   ("orientation_error", result.newton_euler)):
+        v = c[ok]
+        out[key] = {q: (np.percentile(v, p, axis=0).tolist() if len(v) else [])
+                    for q, p in (("p10", 10), ("median", 50), ("p90", 90))}
+    return out

@@ -6,8 +6,9 @@ One cycle, inputs θ (n), obstacle points (N, 3) in the base frame, t, dt:
 2. Distances: EE to the nearest obstacle point; each link segment to its
    nearest point (3.44)-(3.46).
 3. Task switch (§3.4): a tracking reference is paused while d_EE < ρ.
-4. Setpoint; e_p (3.12); f_r (3.50), ḟ_r by a backward difference, Algorithm
-   I; v_p = K_p e_p + ṗ_d + f_r (3.51); for a pose task e_o (3.17), v_o (3.18).
+4. Setpoint; e_p (3.12); f_r (3.50), ḟ_r (the end effector's part per
+   cycle, the obstacle's per camera frame: ``cloud_t``), Algorithm I;
+   v_p = K_p e_p + ṗ_d + f_r (3.51); for a pose task e_o (3.17), v_o (3.18).
 5. Manipulability stop (3.39): w < threshold → u = 0, latched.
 6. W(θ) (3.11), σ (link repulsion), u = J_w† v + (I − J_w† J) W⁻¹ σ (3.28).
 7. Safety: NaN/inf → u = 0, latched; scale the whole u to the position and
@@ -68,22 +69,27 @@ class ControllerOptions:
     switch_hysteresis: float = 0.0
 
 
+class TaskMode(NamedTuple):
+    """The task's side of a compiled run of cycles: the §3.4 switch and the clock."""
+
+    tracking: bool  # the reference is a function of τ
+    switching: bool  # the §3.4 switch is on
+    regulating: bool  # the switch is regulating now
+    rho: float  # ρ (m): regulate while d_EE < ρ
+    hysteresis: float  # resume when d_EE ≥ ρ + this (m)
+    tau: float  # the reference clock τ (s)
+
+
 class CycleKernel(NamedTuple):
     """A controller's compiled cycle, for loops that run many cycles in compiled code
-    (:mod:`hri_tools.replay.cycles`): the arguments of :func:`fused.sense` and
-    :func:`fused.act` (the state arrays are the controller's own, updated in place),
-    the reference's compiled form, the orientation setpoint and the §3.4 switch."""
+    (:mod:`hri_tools.replay.cycles`): what :func:`fused.sense` and :func:`fused.act`
+    read (``constants``) and update in place (``state``: the controller's own
+    arrays), the reference's compiled form (its q_d set) and the task's mode."""
 
-    sense: tuple  # sense's, from ``off`` on (also act's off, J6, f_r_raw, terms, params)
-    act: tuple  # act's others: (m, f_r_prev, w_prev, first, K_p, K_o, limits)
+    constants: fused.CycleConstants
+    state: fused.CycleState
     reference: CompiledReference
-    q_d: Array
-    tracking: bool
-    switching: bool
-    regulating: bool
-    rho: float
-    hysteresis: float
-    tau: float
+    mode: TaskMode
 
 
 def _terms_mask(terms: Terms, nearest: bool) -> int:
@@ -135,15 +141,10 @@ class Controller:
             K_p, K_o = gain_matrix(c.k_p), gain_matrix(c.k_o)
         except ValueError as exc:
             raise ControlInputError(f"controller: {exc}") from None
-        self._K_p, self._K_o = K_p, K_o
         tip = ch.link(ch.tip)
         if tip.anchor < 0:
             raise ControlInputError(f"controller: the tip of chain {ch.name} moves with no joint")
-        self._tip_anchor = int(tip.anchor)
-        self._tip_offset = np.ascontiguousarray(tip.offset, dtype=float)
-        # the chain's compiled-kinematics arrays (robot.kernels' inputs)
-        self._kin = (ch._fixed, ch._axes, ch._prismatic)
-        self._terms_mask = _terms_mask(self.terms, c.obstacles == "nearest")
+        terms_mask = _terms_mask(self.terms, c.obstacles == "nearest")
         params = np.zeros(fused.N_PARAMS)
         params[fused.P_K_LO] = c.k_lo
         params[fused.P_V_MAX] = c.v_max
@@ -154,21 +155,24 @@ class Controller:
         params[fused.P_NEAR_MARGIN] = self.options.near_limit_margin
         params[fused.P_MIN_W] = c.min_manipulability
         params[fused.P_DAMPING] = c.damping
-        self._params = params
-        self._limits = np.ascontiguousarray(np.vstack([ch.lower, ch.upper, self.v_limit]),
-                                            dtype=float)
-        self._off = self.layout.offsets
+        limits = np.ascontiguousarray(np.vstack([ch.lower, ch.upper, self.v_limit]),
+                                      dtype=float)
         sl = self.layout.slices
         self._s_p, self._s_quat = sl["p"], sl["quat"]
         self._s_d_ee, self._s_u = sl["d_ee"], sl["u"]
-        self._J6 = np.zeros((6, ch.n))
-        # the cycle's state, updated in place by fused.act: the previous f_r (for
-        # ḟ_r), the previous |∂H/∂θ| (for the switch of (3.11)), and whether each is
-        # still missing (first cycle)
-        self._f_r_raw = np.zeros(3)
-        self._f_r_prev = np.zeros(3)
-        self._w_prev = np.zeros(ch.n)
-        self._first = np.ones(2, dtype=np.bool_)
+        links = self.links
+        fixed, axes, prismatic = ch.kernel_arrays
+        self.constants = fused.CycleConstants(
+            fixed, axes, prismatic, int(tip.anchor),
+            np.ascontiguousarray(tip.offset, dtype=float), links.anchors, links.offsets,
+            links.eta_lim, links.n_active, self.layout.offsets, terms_mask, params, self.m,
+            K_p, K_o, limits)
+        # the cycle's state, updated in place by fused.act: the previous f_r, ḟ_r's two
+        # parts and the previous cloud's stamp (for ḟ_r), the previous |∂H/∂θ| (for the
+        # switch of (3.11)), and whether each is missing
+        self.state = fused.CycleState(np.zeros((6, ch.n)), np.zeros(3), np.zeros(3),
+                                      np.zeros((2, 3)), np.zeros(1), np.zeros(ch.n),
+                                      np.ones(3, dtype=np.bool_))
 
     @classmethod
     def from_config(cls, config: Config, reference: Reference, robot: RobotModel | None = None,
@@ -186,7 +190,7 @@ class Controller:
         """Forget every state: W's previous gradient, ḟ_r, τ, the stop latch, q_d hold."""
         self.switch.reset()
         self.reference.reset()
-        self._first[:] = True
+        self.state.first[:] = True
         self._q_hold: Array | None = None
         self.stopped: Status = Status.OK
         self.stop_message = ""
@@ -203,19 +207,13 @@ class Controller:
         ref = self.reference.compiled()
         if self.stopped or self._q_hold is None or ref is None:
             return None
-        fixed, axes, prismatic = self._kin
-        links = self.links
-        sense = (self._off, self._J6, self._f_r_raw, fixed, axes, prismatic, self._tip_anchor,
-                 self._tip_offset, links._anchors, links._offsets, links.eta_lim,
-                 links.n_active, self._terms_mask, self._params)
-        act = (self.m, self._f_r_prev, self._w_prev, self._first, self._K_p, self._K_o,
-               self._limits)
         tracking = bool(self.reference.tracking)
         switching = tracking and self.terms.task_switch
         q_d = _vec(ref.q_d if ref.q_d is not None else self._q_hold, 4)
         sw = self.switch
-        return CycleKernel(sense, act, ref, q_d, tracking, switching,
-                           switching and sw.regulating, sw.rho, sw.hysteresis, sw.tau)
+        mode = TaskMode(tracking, switching, switching and sw.regulating, sw.rho,
+                        sw.hysteresis, sw.tau)
+        return CycleKernel(self.constants, self.state, ref._replace(q_d=q_d), mode)
 
     def after_kernel(self, tau: float, last_tau: float) -> None:
         """Catch up after compiled cycles: the reference clock is now ``tau``; the
@@ -249,6 +247,29 @@ class Controller:
             raise ControlInputError(f"controller: dt must be > 0, got {dt!r}")
         return th, P
 
+    def check_cloud_t(self, t: float, cloud_t: float | None) -> float:
+        """The stamp (s) of the cloud a cycle at ``t`` (s) sees, checked: ``cloud_t``,
+        or ``t`` when None (a cloud of this cycle). NaN (no cloud yet) only before
+        the first frame; otherwise finite, at most ``t`` and not before the
+        previous frame's stamp — a stamp going backwards would make the frame
+        interval of ḟ_obs negative (:func:`~hri_tools.control.direction_change.
+        frame_rate`). Raises :class:`ControlInputError` naming the values."""
+        stamp = float(t) if cloud_t is None else float(cloud_t)
+        s = self.state
+        seen = not s.first[1] and not math.isnan(s.stamp[0])
+        if math.isnan(stamp):
+            if seen:
+                raise ControlInputError(f"controller: cloud stamp NaN at t = {t!r} s after a "
+                                        f"frame stamped {s.stamp[0]!r} s")
+            return stamp
+        if not math.isfinite(stamp) or stamp > t:
+            raise ControlInputError(f"controller: cloud stamp {stamp!r} s must be finite and "
+                                    f"at most the cycle time t = {t!r} s")
+        if seen and stamp < s.stamp[0]:
+            raise ControlInputError(f"controller: cloud stamp {stamp!r} s at t = {t!r} s is "
+                                    f"before the previous frame's, {s.stamp[0]!r} s")
+        return stamp
+
     def _stopped_record(self, th: Array, t: float, dt: float, status: Status,
                         message: str) -> CycleRecord:
         L = self.layout
@@ -269,22 +290,24 @@ class Controller:
 
     # ------------------------------------------------------------------ cycle
     def step(self, theta: ArrayLike, obstacles: ArrayLike | None, t: float,
-             dt: float) -> tuple[Array, CycleRecord]:
-        """One control cycle: joint velocities u (n) and the cycle's record."""
+             dt: float, cloud_t: float | None = None) -> tuple[Array, CycleRecord]:
+        """One control cycle: joint velocities u (n) and the cycle's record.
+
+        ``theta``: the chain's joint angles (n, rad); ``obstacles``: points (N, 3, base
+        frame, m); ``t``, ``dt``: the cycle's time and period (s); ``cloud_t``: the
+        stamp of the camera frame the points come from (s), held with the cloud
+        between frames; None (default): a cloud of this cycle (``cloud_t = t``).
+        ḟ_r takes the obstacle's motion between frames from it
+        (:func:`~hri_tools.control.direction_change.frame_rate`)."""
         th, P = self._inputs(theta, obstacles, dt)
+        stamp = self.check_cloud_t(t, cloud_t)
         n = self.chain.n
         if self.stopped:
             return np.zeros(n), self._stopped_record(th, t, dt, self.stopped,
                                                      self.stop_message)
         row = np.empty(self.layout.size)
-        off = self._off
-        fixed, axes, prismatic = self._kin
-        links = self.links
         # 1-2. kinematics, distances, both fields
-        outcome, status, n_bad = fused.sense(
-            th, P, row, off, self._J6, self._f_r_raw, fixed, axes, prismatic,
-            self._tip_anchor, self._tip_offset, links._anchors, links._offsets,
-            links.eta_lim, links.n_active, self._terms_mask, self._params)
+        outcome, status, n_bad = fused.sense(th, P, row, self.constants, self.state)
         if outcome != fused.SENSE_OK:
             what = ("the joint angles θ" if outcome == fused.SENSE_BAD_THETA
                     else f"{n_bad} obstacle point(s)")
@@ -311,11 +334,10 @@ class Controller:
         q_d = sp.q_d if sp.q_d is not None else self._q_hold
         # 4-7. task velocities, Algorithm I, w, W, the law, the scalings
         outcome, status, w = fused.act(
-            row, off, self._J6, self.m, _vec(sp.p_d, 3), _vec(pd_dot, 3), _vec(q_d, 4),
-            _ZERO3 if w_d is None else _vec(w_d, 3), self._f_r_raw, self._f_r_prev,
-            self._w_prev, self._first, self._terms_mask, self._params, self._K_p, self._K_o,
-            self._limits, float(t), float(dt), self.switch.tau, regulating,
-            int(getattr(reference, "index", -1)), status)
+            row, self.constants, self.state, _vec(sp.p_d, 3), _vec(pd_dot, 3), _vec(q_d, 4),
+            _ZERO3 if w_d is None else _vec(w_d, 3), float(t), float(dt),
+            stamp, self.switch.tau,
+            regulating, int(getattr(reference, "index", -1)), status)
         message = ""
         if outcome == fused.ACT_SINGULAR:
             message = (f"manipulability w = {w:.3g} below {self.config.min_manipulability:.3g} "

@@ -40,6 +40,62 @@ def turn_angle(beta: float, fdot_norm: float, fdot_max: float, c: float) -> floa
     return beta + (math.pi / 2.0 - beta) * sig
 
 
+@njit(cache=True)
+def frame_rate(f: np.ndarray, t: float, dt: float, cloud_t: float, f_prev: np.ndarray,
+               rates: np.ndarray, stamp: np.ndarray, first: np.ndarray,
+               out: np.ndarray) -> None:
+    """ḟ_r = df_r/dt of Algorithm I with the obstacle cloud held between camera
+    frames: into ``out`` (3, m/s²), ḟ_r = ḟ_EE + ḟ_obs, where
+
+    - ḟ_EE, the change that the end effector's own motion makes on the held cloud,
+      is the backward difference (f_r(t) − f_r(t − dt)) / dt of every cycle that
+      sees the same cloud as the one before (held at a new frame);
+    - ḟ_obs, the change that the obstacle's motion makes, is measured once per
+      frame, at the first cycle that sees it: the step of f_r at that cycle less
+      ḟ_EE dt, over the interval between the two frames' stamps; held until the
+      next frame.
+
+    ``f``: f_r (3.50) now (3, m/s, base frame); ``t``: this cycle's time (s; not
+    used: the caller, ``fused.act``, passes it); ``dt``: the cycle's period (s);
+    ``cloud_t``: the stamp of the cloud this cycle sees (s; a new value is a new
+    frame; a cloud that changes every cycle, ``cloud_t = t``, makes this the plain
+    backward difference up to rounding, relative 1e-11: the step less ḟ_EE dt,
+    over the interval, is not computed as the step over dt). State, updated:
+    ``f_prev`` (3) the previous f_r, ``rates`` (2, 3) [ḟ_EE; ḟ_obs], ``stamp`` (1)
+    the previous cloud's stamp, ``first`` = [no previous f_r, no previous cloud].
+    The first cycle gives ḟ_r = 0; the first frame, and the first after NaN
+    stamps (no cloud yet), ḟ_obs = 0. Stamps are checked by the caller
+    (:meth:`Controller.check_cloud_t`: NaN only before the first frame, otherwise
+    finite, ≤ t, non-decreasing), so a new frame's interval is > 0 here.
+
+    Why: the cloud steps once per frame, so the plain difference is ≈ ḟ_EE between
+    frames and (frame step)/dt at one cycle of each frame, kicks far above
+    ḟ_r,max (docs/control.md).
+    """
+    new_frame = first[1] or cloud_t != stamp[0]
+    if first[0]:
+        for r in range(3):
+            out[r] = 0.0
+            rates[0, r] = 0.0
+            rates[1, r] = 0.0
+    else:
+        interval = cloud_t - stamp[0]
+        for r in range(3):
+            d = (f[r] - f_prev[r]) / dt
+            if not new_frame:
+                rates[0, r] = d
+            elif first[1] or not interval > 0.0:
+                rates[1, r] = 0.0
+            else:
+                rates[1, r] = (d - rates[0, r]) * dt / interval
+            out[r] = rates[0, r] + rates[1, r]
+    for r in range(3):
+        f_prev[r] = f[r]
+    stamp[0] = cloud_t
+    first[0] = False
+    first[1] = False
+
+
 @dataclass(frozen=True)
 class DirectionChange:
     """Result of :func:`change_direction`: the vector to use, β and γ (rad; NaN

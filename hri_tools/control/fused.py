@@ -26,11 +26,13 @@ manipulability, W, the law, the scalings).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
-from hri_tools.control.direction_change import _algorithm_i
+from hri_tools.control.direction_change import _algorithm_i, frame_rate
 from hri_tools.control.ee_repulsion import _ee_kernel
 from hri_tools.control.joint_limit_weight import _switched_weight, near_limit
 from hri_tools.control.law import _law
@@ -86,6 +88,45 @@ T_NEAREST = 64
 P_K_LO, P_V_MAX, P_RHO, P_B, P_FDOT_MAX, P_C, P_NEAR_MARGIN, P_MIN_W, P_DAMPING = range(9)
 N_PARAMS = 9
 
+# entries of CycleState.first
+FIRST_F_R, FIRST_CLOUD, FIRST_W = 0, 1, 2
+
+
+class CycleConstants(NamedTuple):
+    """What a controller's compiled cycle reads and never changes (n joints, K link
+    segments; all in the chain's base frame)."""
+
+    fixed: NDArray[np.float64]  # (n, 4, 4) each joint's fixed transform from its parent
+    axes: NDArray[np.float64]  # (n, 3) joint axes, unit, in the joint frames
+    prismatic: NDArray[np.bool_]  # (n,) which joints are prismatic
+    tip_anchor: int  # the joint frame the EE (tool0) hangs from
+    tip_offset: NDArray[np.float64]  # (4, 4) EE pose in that joint frame (m)
+    seg_anchors: NDArray[np.int64]  # (K, 2) joint frames of each segment's two ends
+    seg_offsets: NDArray[np.float64]  # (K, 2, 3) the ends in those frames (m)
+    eta_lim: NDArray[np.float64]  # (K,) η_lim per segment (m)
+    seg_active: NDArray[np.int64]  # (K,) joints that move each segment
+    off: NDArray[np.int64]  # the record row's field offsets (RecordLayout.offsets)
+    terms: int  # the T_* mask
+    params: NDArray[np.float64]  # (N_PARAMS,) the P_* entries (SI units)
+    m: int  # task dimension, 3 or 6
+    K_p: NDArray[np.float64]  # (3, 3) position gain (1/s)
+    K_o: NDArray[np.float64]  # (3, 3) orientation gain (rad/s)
+    limits: NDArray[np.float64]  # (3, n) lower, upper (rad or m), velocity limit (/s)
+
+
+class CycleState(NamedTuple):
+    """What a compiled cycle updates in place: scratch the two kernels share, the
+    state of ḟ_r (:func:`~hri_tools.control.direction_change.frame_rate`) and of the
+    switch of (3.11)."""
+
+    J6: NDArray[np.float64]  # (6, n) tip Jacobian of this cycle (scratch)
+    f_r_raw: NDArray[np.float64]  # (3,) f_r (3.50) of this cycle (m/s, scratch)
+    f_prev: NDArray[np.float64]  # (3,) the previous cycle's f_r (m/s)
+    rates: NDArray[np.float64]  # (2, 3) ḟ_EE and ḟ_obs (m/s²)
+    stamp: NDArray[np.float64]  # (1,) the previous cycle's cloud stamp (s)
+    w_prev: NDArray[np.float64]  # (n,) previous |∂H/∂θ| (3.11)
+    first: NDArray[np.bool_]  # (3,) no previous f_r, cloud, |∂H/∂θ| yet (FIRST_*)
+
 # ``sense`` outcomes
 SENSE_OK = 0
 SENSE_BAD_THETA = 1
@@ -107,16 +148,17 @@ _VELOCITY_SCALED = int(Status.VELOCITY_SCALED)
 
 
 @njit(cache=True)
-def sense(th: np.ndarray, P: np.ndarray, row: np.ndarray, off: np.ndarray, J6: np.ndarray,
-          f_r_raw: np.ndarray, fixed: np.ndarray, axes: np.ndarray, prismatic: np.ndarray,
-          tip_anchor: int, tip_offset: np.ndarray, seg_anchors: np.ndarray,
-          seg_offsets: np.ndarray, eta_lim: np.ndarray, seg_active: np.ndarray, terms: int,
-          params: np.ndarray) -> tuple[int, int, float]:
-    """Steps 1-2 of a cycle into ``row``: θ, p, q (tool0), d_EE, η per segment and
-    σ (0 unless the link repulsion is on); the 6×n tip Jacobian into ``J6``, the
-    EE field's f_r (3.50) into ``f_r_raw``. ``P`` is (N, 3).
+def sense(th: np.ndarray, P: np.ndarray, row: np.ndarray, c: CycleConstants,
+          s: CycleState) -> tuple[int, int, float]:
+    """Steps 1-2 of a cycle into ``row``: θ (n, rad) in, p, q (tool0), d_EE, η per
+    segment and σ (0 unless the link repulsion is on); the 6×n tip Jacobian into
+    ``s.J6``, the EE field's f_r (3.50) into ``s.f_r_raw``. ``P``: obstacle points
+    (N, 3, base frame, m).
 
     Returns (outcome, status flags, number of non-finite points)."""
+    off, J6, f_r_raw, params, terms = c.off, s.J6, s.f_r_raw, c.params, c.terms
+    fixed, axes, prismatic, tip_anchor = c.fixed, c.axes, c.prismatic, c.tip_anchor
+    eta_lim = c.eta_lim
     n = th.shape[0]
     for i in range(n):
         row[off[F_THETA] + i] = th[i]
@@ -125,7 +167,7 @@ def sense(th: np.ndarray, P: np.ndarray, row: np.ndarray, off: np.ndarray, J6: n
             return SENSE_BAD_THETA, 0, 0
     frames = chain_frames(fixed, axes, prismatic, th)
     T = np.empty((4, 4))
-    mul_rigid(frames[tip_anchor], tip_offset, T)
+    mul_rigid(frames[tip_anchor], c.tip_offset, T)
     p = row[off[F_P]:off[F_P] + 3]
     p[0] = T[0, 3]
     p[1] = T[1, 3]
@@ -148,7 +190,7 @@ def sense(th: np.ndarray, P: np.ndarray, row: np.ndarray, off: np.ndarray, J6: n
     if d_min < params[P_RHO]:
         status |= _EE_OBSTACLE
 
-    ends = _segment_ends(frames, seg_anchors, seg_offsets)
+    ends = _segment_ends(frames, c.seg_anchors, c.seg_offsets)
     wrench, eta, _, _ = _link_field(ends, pts, eta_lim, params[P_K_LO],
                                     (terms & T_NEAREST) != 0)
     K = eta.shape[0]
@@ -163,24 +205,25 @@ def sense(th: np.ndarray, P: np.ndarray, row: np.ndarray, off: np.ndarray, J6: n
         status |= _LINK_OBSTACLE
         if terms & T_LINK_REPULSION:
             J0 = point_jacobian(frames, axes, prismatic, tip_anchor + 1, np.zeros(3))
-            sigma[:] = _sigma(J0, wrench, seg_active)
+            sigma[:] = _sigma(J0, wrench, c.seg_active)
     return SENSE_OK, status, 0
 
 
 @njit(cache=True)
-def act(row: np.ndarray, off: np.ndarray, J6: np.ndarray, m: int, p_d: np.ndarray,
-        pd_dot: np.ndarray, q_d: np.ndarray, w_d: np.ndarray, f_r_raw: np.ndarray,
-        f_r_prev: np.ndarray, w_prev: np.ndarray, first: np.ndarray, terms: int,
-        params: np.ndarray, K_p: np.ndarray, K_o: np.ndarray, limits: np.ndarray,
-        t: float, dt: float, tau: float, regulating: bool, waypoint: int,
+def act(row: np.ndarray, c: CycleConstants, s: CycleState, p_d: np.ndarray,
+        pd_dot: np.ndarray, q_d: np.ndarray, w_d: np.ndarray, t: float, dt: float,
+        cloud_t: float, tau: float, regulating: bool, waypoint: int,
         status: int) -> tuple[int, int, float]:
-    """Steps 4-7 of a cycle into ``row``, after :func:`sense` and the setpoint:
-    e_p (3.12), ḟ_r (backward difference) and Algorithm I, v_p (3.51), e_o
-    (3.17) and v_o (3.18) for m = 6, w (3.39), W (3.11), u (3.28) and the
-    scalings of the whole u. ``first`` = [no previous f_r, no previous W
-    gradient] (updated), ``limits`` = [lower; upper; velocity limit] (3, n).
+    """Steps 4-7 of a cycle into ``row``, after :func:`sense` and the setpoint
+    (p_d (3, m), ṗ_d (3, m/s), q_d (4, unit), ω_d (3, rad/s), all base frame; t, dt,
+    the cloud's stamp, τ in s): e_p (3.12), ḟ_r
+    (:func:`~hri_tools.control.direction_change.frame_rate`) and Algorithm I, v_p (3.51),
+    e_o (3.17) and v_o (3.18) for m = 6, w (3.39), W (3.11), u (3.28) and the
+    scalings of the whole u; the state ``s`` updated.
 
     Returns (outcome, status flags, w)."""
+    off, J6, f_r_raw, params, terms, m = c.off, s.J6, s.f_r_raw, c.params, c.terms, c.m
+    K_p, K_o, limits, w_prev, first = c.K_p, c.K_o, c.limits, s.w_prev, s.first
     n = J6.shape[1]
     p = row[off[F_P]:off[F_P] + 3]
     quat = row[off[F_QUAT]:off[F_QUAT] + 4]
@@ -196,15 +239,13 @@ def act(row: np.ndarray, off: np.ndarray, J6: np.ndarray, m: int, p_d: np.ndarra
     for r in range(3):
         e_p[r] = p_d[r] - p[r]  # (3.12)
 
-    # f_r, its backward difference and Algorithm I
+    # f_r, its rate (the obstacle's between frames) and Algorithm I
     f_r = row[off[F_F_R]:off[F_F_R] + 3]
     fdot_r = row[off[F_FDOT_R]:off[F_FDOT_R] + 3]
     use_ee = (terms & T_EE_REPULSION) != 0
     for r in range(3):
         f_r[r] = f_r_raw[r] if use_ee else 0.0
-        fdot_r[r] = 0.0 if first[0] else (f_r[r] - f_r_prev[r]) / dt
-        f_r_prev[r] = f_r[r]
-    first[0] = False
+    frame_rate(f_r, t, dt, cloud_t, s.f_prev, s.rates, s.stamp, s.first[:2], fdot_r)
     f_r_mod = row[off[F_F_R_MOD]:off[F_F_R_MOD] + 3]
     f_r_mod[:] = f_r
     row[off[F_BETA]] = math.nan
@@ -242,8 +283,8 @@ def act(row: np.ndarray, off: np.ndarray, J6: np.ndarray, m: int, p_d: np.ndarra
     row[off[F_MANIPULABILITY]] = w
     w_diag = row[off[F_W_DIAG]:off[F_W_DIAG] + n]
     if terms & T_JOINT_LIMITS:
-        w_diag[:] = _switched_weight(th, lower, upper, w_prev, first[1])  # (3.11)
-        first[1] = False
+        w_diag[:] = _switched_weight(th, lower, upper, w_prev, first[FIRST_W])  # (3.11)
+        first[FIRST_W] = False
     else:
         w_diag[:] = 1.0
     u_task = row[off[F_U_TASK]:off[F_U_TASK] + n]

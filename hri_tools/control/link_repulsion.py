@@ -190,26 +190,29 @@ class LinkSegments:
                 continue
             names.append(name)
             anchors.append((a.anchor, b.anchor))
-            offsets.append((a.offset[:3, 3], b.offset[:3, 3]))
+            offsets.append((a.offset[:3, :3] @ np.asarray(seg.offset, dtype=float)
+                            + a.offset[:3, 3],
+                            b.offset[:3, :3] @ np.asarray(seg.end_offset, dtype=float)
+                            + b.offset[:3, 3]))
             radii.append(seg.radius)
         if not names:
             raise ControlInputError(f"link repulsion: no segment of the table lies on chain "
                                     f"{chain.name}")
         self.names: tuple[str, ...] = tuple(names)
         self.links: tuple[str, ...] = tuple(table[n].link for n in names)
-        self._anchors = np.array(anchors, dtype=np.int64)  # (K, 2)
-        self._offsets = np.ascontiguousarray(offsets, dtype=float)  # (K, 2, 3)
+        self.anchors = np.array(anchors, dtype=np.int64)  # (K, 2)
+        self.offsets = np.ascontiguousarray(offsets, dtype=float)  # (K, 2, 3)
         self.radii = np.array(radii)
         self.eta_lim = float(eta_lim) + self.radii
         self.n_active = np.array([chain.n_active(ln) for ln in self.links], dtype=np.int64)
 
     def ends(self, frames: Array) -> Array:
         """Segment endpoints (K, 2, 3) in the base frame from the chain's joint frames."""
-        return _segment_ends(frames, self._anchors, self._offsets)
+        return _segment_ends(frames, self.anchors, self.offsets)
 
     def repulsion_t(self, q: Array, points_t: Array, frames: Array) -> LinkRepulsion:
         """:meth:`repulsion` for points as a C-contiguous (3, N) array and known frames."""
-        ends = _segment_ends(frames, self._anchors, self._offsets)
+        ends = _segment_ends(frames, self.anchors, self.offsets)
         wrench, eta, idx, closest = _link_field(ends, points_t, self.eta_lim, self.k_lo,
                                                 self.mode == "nearest")
         active = bool(np.any(eta <= self.eta_lim))

@@ -1,66 +1,50 @@
 """Robot removal (§4.3): spheres, cylinders, ellipsoids, reach crop, labels, accuracy,
-coverage of the real geometry, filtering logs and comparing the methods."""
+coverage of the real geometry, filtering logs and comparing the methods.
 
-from hri_tools.filtering import labels
-from hri_tools.filtering.accuracy import Accuracy, near_robot, robot_left_by_link, score, total
-from hri_tools.filtering.compare import Comparison, MethodRun, compare
-from hri_tools.filtering.coverage import LinkCoverage, coverage, needed_radius
-from hri_tools.filtering.cylinders import Cylinders, build_cylinders
-from hri_tools.filtering.ellipsoids import Ellipsoids, build_ellipsoids
-from hri_tools.filtering.errors import FilterError
-from hri_tools.filtering.export import FilterLogWriter, color_labels, save_cloud
-from hri_tools.filtering.logrun import (
-    Extrinsics,
-    LogFrame,
-    filter_frames,
-    log_extrinsics,
-    log_frames,
-)
-from hri_tools.filtering.pipeline import FilterResult, RobotFilter
-from hri_tools.filtering.reach import Workspace, workspace_ball
-from hri_tools.filtering.reference import label_reference, owner_segment, robot_codes
-from hri_tools.filtering.segments import LinkSegments, padded_segments
-from hri_tools.filtering.shapes import METHODS, ShapeSet, build_shapes
-from hri_tools.filtering.spheres import Spheres, build_spheres
+The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`).
+"""
 
-__all__ = [
-    "METHODS",
-    "Accuracy",
-    "Comparison",
-    "Cylinders",
-    "Ellipsoids",
-    "Extrinsics",
-    "FilterError",
-    "FilterLogWriter",
-    "FilterResult",
-    "LinkCoverage",
-    "LinkSegments",
-    "LogFrame",
-    "MethodRun",
-    "RobotFilter",
-    "ShapeSet",
-    "Spheres",
-    "Workspace",
-    "build_cylinders",
-    "build_ellipsoids",
-    "build_shapes",
-    "build_spheres",
-    "color_labels",
-    "compare",
-    "coverage",
-    "filter_frames",
-    "label_reference",
-    "labels",
-    "log_extrinsics",
-    "log_frames",
-    "near_robot",
-    "needed_radius",
-    "owner_segment",
-    "padded_segments",
-    "robot_codes",
-    "robot_left_by_link",
-    "save_cloud",
-    "score",
-    "total",
-    "workspace_ball",
-]
+from hri_tools import lazy_exports
+
+_EXPORTS = {
+    "labels": ".",
+    "Accuracy": "accuracy",
+    "near_robot": "accuracy",
+    "robot_left_by_link": "accuracy",
+    "score": "accuracy",
+    "total": "accuracy",
+    "Comparison": "compare",
+    "MethodRun": "compare",
+    "LinkCoverage": "coverage",
+    "needed_radius": "coverage",
+    "Cylinders": "cylinders",
+    "build_cylinders": "cylinders",
+    "Ellipsoids": "ellipsoids",
+    "build_ellipsoids": "ellipsoids",
+    "FilterError": "errors",
+    "FilterLogWriter": "export",
+    "color_labels": "export",
+    "save_cloud": "export",
+    "Extrinsics": "logrun",
+    "LogFrame": "logrun",
+    "filter_frames": "logrun",
+    "log_extrinsics": "logrun",
+    "log_frames": "logrun",
+    "FilterResult": "pipeline",
+    "RobotFilter": "pipeline",
+    "Workspace": "reach",
+    "workspace_ball": "reach",
+    "label_reference": "reference",
+    "owner_segment": "reference",
+    "robot_codes": "reference",
+    "LinkSegments": "segments",
+    "padded_segments": "segments",
+    "METHODS": "shapes",
+    "ShapeSet": "shapes",
+    "build_shapes": "shapes",
+    "Spheres": "spheres",
+    "build_spheres": "spheres",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

@@ -9,6 +9,7 @@ a background or obstacle point removed as robot a false positive.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, fields
 
@@ -79,13 +80,28 @@ class Accuracy:
     def __add__(self, other: Accuracy) -> Accuracy:
         return Accuracy(*(getattr(self, f.name) + getattr(other, f.name) for f in fields(self)))
 
-    def as_dict(self) -> dict[str, float]:
-        """Counts and rates."""
-        d: dict[str, float] = dict(asdict(self))
-        for name in ("robot_left", "recall", "precision", "f1", "iou", "false_removal_rate",
-                     "false_removal_rate_near"):
-            d[name] = getattr(self, name)
+    def as_dict(self) -> dict[str, float | str | None]:
+        """Counts and rates; a rate without a denominator is None, with
+        ``<rate>_null_reason`` beside it (strict JSON: no NaN)."""
+        d: dict[str, float | str | None] = dict(asdict(self))
+        d["robot_left"] = self.robot_left
+        for name, reason in _NULL_REASONS.items():
+            value = getattr(self, name)
+            d[name] = None if math.isnan(value) else value
+            if d[name] is None:
+                d[f"{name}_null_reason"] = reason
         return d
+
+
+#: Why each rate can be undefined (its denominator is zero).
+_NULL_REASONS = {
+    "recall": "no robot points",
+    "precision": "nothing removed",
+    "f1": "precision and recall undefined or both 0",
+    "iou": "no robot points and nothing removed",
+    "false_removal_rate": "no non-robot points",
+    "false_removal_rate_near": "no non-robot points near the robot",
+}
 
 
 def _ratio(a: int, b: int) -> float:

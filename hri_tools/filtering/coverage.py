@@ -1,7 +1,9 @@
 """Do the bounding shapes cover the robot's real geometry? Padding needed per link.
 
-Points are sampled on every collision primitive of the URDF (housings, flanges,
-tools included) and placed with forward kinematics. For each point and each method
+Points are sampled on every link's geometry of the URDF (collision primitives and
+meshes, the visual geometry where a link has no collision; housings, flanges, tools
+included; :mod:`hri_tools.filtering.urdf_geometry`) and placed with forward
+kinematics. For each point and each method
 we compute the smallest radius r' of each segment whose shapes would contain it
 (spheres: ‖x − δ‖² < (d/2)² + r'² (4.14); cylinders: r_o,min < r' with 0 < λ < 1
 (4.16)-(4.18), impossible past the ends; ellipsoids: (4.19) with a(r'), b(r') of
@@ -123,7 +125,7 @@ def rigid_body(model: RobotModel) -> dict[str, str]:
 
 def coverage(filt: RobotFilter, qs: Iterable[ArrayLike], method: str | None = None,
              spacing: float = 0.01, seed: int = 0) -> list[LinkCoverage]:
-    """Per URDF link with collision geometry, how well a filter's method (or
+    """Per URDF link with geometry, how well a filter's method (or
     ``method``) covers it at configurations ``qs``; padding is reported relative to
     the filter's radii without its global padding (per-link padding included)."""
     method = check_method(method or filt.method)

@@ -43,13 +43,16 @@ def color_labels(labels: lab.Labels) -> NDArray[np.uint8]:
 
 
 class FilterLogWriter:
-    """Writes filtered frames to an MCAP log (context manager)."""
+    """Writes filtered frames to an MCAP log (context manager).
+
+    ``handle_signals`` (main thread only): SIGINT/SIGTERM finish the log after the
+    write in progress, then raise ``RecordingInterrupted`` (see ``LogWriter``)."""
 
     def __init__(self, path: str | Path, camera: PinholeCamera,
-                 metadata: Mapping[str, str]) -> None:
+                 metadata: Mapping[str, str], *, handle_signals: bool = False) -> None:
         self.camera = camera
         self.frame_id = schemas.DEPTH_FRAME
-        self._w = LogWriter(path, metadata)
+        self._w = LogWriter(path, metadata, handle_signals=handle_signals)
 
     def __enter__(self) -> FilterLogWriter:
         return self

@@ -109,6 +109,21 @@ def joint_order(reader: LogReader, model: RobotModel,
     raise FilterError(f"{reader.path}: {topic} has no messages")
 
 
+def check_joint_values(reader: LogReader, model: RobotModel, q: NDArray[np.float64],
+                       stamp_ns: int, topic: str = schemas.JOINT_STATES_TOPIC) -> None:
+    """Refuse a logged configuration ``q`` (model order; rad or m) that lies beyond a sane
+    bound of the URDF limits (:func:`hri_tools.robot.limits.sane_bounds`): such a
+    value is not a reading of this robot, and filtering with it would be silently wrong."""
+    from hri_tools.robot.limits import insane_joints
+
+    bad = insane_joints(model.joint_names, q, model.lower, model.upper)
+    if bad:
+        v = bad[0]
+        raise FilterError(f"{reader.path}: {topic}: joint {v.joint} = {v.value:.6g} at stamp "
+                          f"{stamp_ns} ns is beyond the URDF limits (accepted up to "
+                          f"{v.bound:.6g}): not a reading of this robot")
+
+
 @dataclass(frozen=True)
 class LogFrame:
     """One depth frame of a log, filtered or skipped (``skipped`` gives the reason)."""
@@ -163,6 +178,7 @@ def log_frames(reader: LogReader, model: RobotModel, extrinsics: Extrinsics, *,
             continue
         assert fr.joints is not None and fr.joints.position is not None
         q = np.asarray(fr.joints.position, dtype=float)[order]
+        check_joint_values(reader, model, q, fr.stamp_ns)
         yield LogFrame(fr.index, fr.stamp_ns, fr.log_time_ns, fr.depth_mm, q, T, "", gt)
 
 

@@ -8,12 +8,18 @@ order) without building either: the kernel of the label image
 (:func:`kernels.tiles`) back-projects each square tile of the depth image ((4.5),
 (4.12): the arithmetic of :func:`sensing.cloud.depth_to_cloud`) and puts its valid
 points through the same decisions, writing out the kept ones.
+
+A kept point is an obstacle only with enough neighbours (:func:`isolated`): a single
+leftover pixel is not. The criterion lives here, used by the replay's perception
+(:func:`drop_isolated` on the points) and by ``hri filter`` (:func:`drop_isolated_labels`
+on the label image).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -21,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.filtering import fast
 from hri_tools.filtering import kernels as kern
+from hri_tools.filtering import labels as lab
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
 from hri_tools.sensing.cloud import check_inputs, depth_scale
@@ -132,3 +139,115 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     if not with_robot:
         return ObstaclePoints(pts, idx, n_robot)
     return ObstaclePoints(pts, idx, n_robot, *_gather(rob_pts, rob_idx, counts, 1, w, fast.TILE))
+
+
+# ---------------------------------------------------------------- isolated points
+# A real obstacle is a surface: at the sensor's farthest range (4 m) a 320×240 Kinect
+# samples it every z/f_x = 4/287.9 ≈ 14 mm, and two samples of it differ along the
+# ray by the axial noise, σ = √2 σ_z(4 m) ≈ 37 mm (noise model). Within 8 cm ≈ 2.2 σ
+# a point of even a one-pixel-wide edge keeps ≥ 3 of its ~6 nearest samples (1-3
+# pixels either side). A point with fewer than 3 others there is a leftover pixel
+# (a robot edge the shapes just missed, a flying pixel), not an obstacle.
+NEIGHBOUR_RADIUS = 0.08  # m
+MIN_NEIGHBOURS = 3
+
+
+# The 27 cells around a point's own, its own first: a point of a surface finds its
+# ``cap`` neighbours there almost always, and the search stops at ``cap``.
+_OFFSETS = np.array([(0, 0, 0)] + [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1)
+                                    for c in (-1, 0, 1) if (a, b, c) != (0, 0, 0)],
+                    dtype=np.int64)
+
+
+@njit(cache=True)
+def neighbour_counts(points: Array, radius: float, cap: int) -> NDArray[np.int64]:
+    """Per point (N, 3, any frame, m), how many *other* points lie within
+    ``radius`` (m), counted up to ``cap`` (a grid of cells of side ``radius``,
+    the point's own cell searched first, each point's search stopped at ``cap``;
+    exact, the brute-force count clipped at ``cap``)."""
+    n = points.shape[0]
+    out = np.zeros(n, dtype=np.int64)
+    if n == 0 or cap <= 0:
+        return out
+    cell = np.empty((n, 3), dtype=np.int64)
+    for i in range(n):
+        for a in range(3):
+            cell[i, a] = np.int64(math.floor(points[i, a] / radius))
+    lo = np.empty(3, dtype=np.int64)
+    span = np.empty(3, dtype=np.int64)
+    for a in range(3):
+        lo[a] = cell[:, a].min()
+        span[a] = cell[:, a].max() - lo[a] + 3  # a border cell on each side
+    key = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        key[i] = ((cell[i, 0] - lo[0] + 1) * span[1] + (cell[i, 1] - lo[1] + 1)) * span[2] \
+            + (cell[i, 2] - lo[2] + 1)
+    order = np.argsort(key, kind="mergesort")
+    skey = key[order]
+    sp = np.empty((n, 3))  # the points in cell order: a cell's points are contiguous
+    for s in range(n):
+        for a in range(3):
+            sp[s, a] = points[order[s], a]
+    r2 = radius * radius
+    start = 0  # where the current point's own cell begins in the sorted order
+    for s in range(n):
+        if s > 0 and skey[s] != skey[s - 1]:
+            start = s
+        c = 0
+        for m in range(_OFFSETS.shape[0]):
+            if c >= cap:
+                break
+            k = skey[s] + (_OFFSETS[m, 0] * span[1] + _OFFSETS[m, 1]) * span[2] + _OFFSETS[m, 2]
+            j = start if m == 0 else np.searchsorted(skey, k)
+            while j < n and skey[j] == k and c < cap:
+                if j != s:
+                    ex = sp[j, 0] - sp[s, 0]
+                    ey = sp[j, 1] - sp[s, 1]
+                    ez = sp[j, 2] - sp[s, 2]
+                    if ex * ex + ey * ey + ez * ez <= r2:
+                        c += 1
+                j += 1
+        out[order[s]] = c
+    return out
+
+
+def isolated(points: ArrayLike, radius: float = NEIGHBOUR_RADIUS,
+             min_neighbours: int = MIN_NEIGHBOURS) -> NDArray[np.bool_]:
+    """Per obstacle point (N, 3, m), whether it has fewer than ``min_neighbours``
+    other points within ``radius`` (m): not an obstacle (module constants).
+    ``min_neighbours = 0`` keeps every point."""
+    P = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+    if not radius > 0:
+        raise ValueError(f"neighbour radius {radius!r} m must be > 0")
+    if min_neighbours <= 0 or len(P) == 0:
+        return np.zeros(len(P), dtype=np.bool_)
+    return neighbour_counts(P, float(radius), int(min_neighbours)) < min_neighbours
+
+
+class Sparse(NamedTuple):
+    """Obstacle points (N, 3) without the isolated ones, and how many were dropped."""
+
+    points: Array
+    rejected: int
+
+
+def drop_isolated(points: ArrayLike, radius: float = NEIGHBOUR_RADIUS,
+                  min_neighbours: int = MIN_NEIGHBOURS) -> Sparse:
+    """The points that are obstacles (:func:`isolated` is false), in their order."""
+    P = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+    bad = isolated(P, radius, min_neighbours)
+    n = int(bad.sum())
+    return Sparse(P[~bad] if n else P, n)
+
+
+def drop_isolated_labels(labels: NDArray[np.uint16], cloud_points: Array,
+                         radius: float = NEIGHBOUR_RADIUS,
+                         min_neighbours: int = MIN_NEIGHBOURS) -> int:
+    """Relabel, in place, the isolated ``KEPT`` pixels of a label image (H, W) as
+    ``OUT_OF_REACH`` (background: not an obstacle); ``cloud_points`` is the
+    organised cloud (H, W, 3) the labels came from. Returns how many."""
+    flat = labels.reshape(-1)
+    idx = np.flatnonzero(flat == lab.KEPT)
+    bad = isolated(np.asarray(cloud_points).reshape(-1, 3)[idx], radius, min_neighbours)
+    flat[idx[bad]] = lab.OUT_OF_REACH
+    return int(bad.sum())

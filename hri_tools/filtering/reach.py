@@ -58,7 +58,8 @@ def waist_centre(model: RobotModel, table: Mapping[str, Segment]) -> Array:
 
 
 def reach_bounds(model: RobotModel, centre: Array) -> dict[str, float]:
-    """Upper bound, over all configurations, of ‖origin of link − c‖ for every link."""
+    """Upper bound, over all configurations, of ‖origin of link − c‖ for every link
+    (prismatic joints add their travel, max(|lower|, |upper|) m)."""
     poses = model.link_poses(np.zeros(model.n))
     bound = {model.root: float(np.linalg.norm(poses[model.root][:3, 3] - centre))}
     exact = {model.root: True}
@@ -70,10 +71,13 @@ def reach_bounds(model: RobotModel, centre: Array) -> dict[str, float]:
         parent = queue.pop(0)
         for j in children.get(parent, []):
             p0 = poses[j.child][:3, 3]
+            # a prismatic joint moves the child's origin up to max(|lower|, |upper|)
+            travel = max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0
             if exact[parent]:
-                bound[j.child] = float(np.linalg.norm(p0 - centre))
+                bound[j.child] = float(np.linalg.norm(p0 - centre)) + travel
             else:
-                bound[j.child] = bound[parent] + float(np.linalg.norm(j.origin[:3, 3]))
+                bound[j.child] = (bound[parent] + float(np.linalg.norm(j.origin[:3, 3]))
+                                  + travel)
             if j.type == "fixed":
                 exact[j.child] = exact[parent]
             elif j.type in ("revolute", "continuous"):
@@ -90,7 +94,8 @@ def workspace_ball(model: RobotModel, table: Mapping[str, Segment], extent: Arra
     segment k's shapes reach from the segment."""
     c = waist_centre(model, table)
     b = reach_bounds(model, c)
-    r = max(max(b[s.link], b[s.end]) + float(e)
+    r = max(max(b[s.link] + float(np.linalg.norm(s.offset)),
+                b[s.end] + float(np.linalg.norm(s.end_offset))) + float(e)
             for s, e in zip(table.values(), extent, strict=True))
     return Workspace(c, float(r))
 

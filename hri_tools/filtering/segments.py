@@ -109,9 +109,17 @@ class SegmentPlan:
         row = {ln: i for i, ln in enumerate(model.tree_links)}
         self._rows = np.array([[row[s.link], row[s.end]] for s in table.values()],
                               dtype=np.intp).reshape(-1, 2)
+        self._points = np.array([[s.offset, s.end_offset] for s in table.values()],
+                                dtype=float).reshape(-1, 2, 3)
+        self._at_origins = not np.any(self._points)
 
     def at(self, q: ArrayLike) -> LinkSegments:
         """The padded segments at ``q`` (all joints)."""
         poses = self.model.link_pose_array(q)
-        ends = np.ascontiguousarray(poses[self._rows, :3, 3])
+        if self._at_origins:
+            ends = np.ascontiguousarray(poses[self._rows, :3, 3])
+        else:
+            T = poses[self._rows]
+            ends = np.ascontiguousarray(np.einsum("kjab,kjb->kja", T[..., :3, :3], self._points)
+                                        + T[..., :3, 3])
         return LinkSegments(self.names, self.links, self.codes, ends, self.radii.copy())

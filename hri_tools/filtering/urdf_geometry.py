@@ -1,88 +1,47 @@
-"""The URDF's collision geometry (box, cylinder, sphere) and points sampled on it.
+"""Points sampled on a URDF's link geometry (primitives and meshes).
 
 Used to check whether the bounding shapes cover the robot's real geometry (the
 stand-in has motor housings, flanges and tool boxes that stick out of the link
-radii). Meshes are not supported: a mesh element raises :class:`FilterError`.
+radii; a Panda's links are meshes). The geometry is read by the robot package's one
+URDF geometry reader (:func:`hri_tools.robot.collision.link_geometry`: collision
+elements, the visual ones where a link has none; box, cylinder, sphere, capsule,
+mesh). Primitives are sampled on their exact surface, meshes on their triangles
+(trimesh, area-weighted).
 """
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hri_tools.filtering.errors import FilterError
-from hri_tools.geometry.transforms import homogeneous, rpy_to_matrix, transform_points
+from hri_tools.geometry.transforms import transform_points
+from hri_tools.robot.collision import Geometry, geometry_mesh, link_geometry
 
 Array = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class Primitive:
-    """A collision primitive in its link's frame: ``kind`` box (size = 3 edge
-    lengths), cylinder (radius, length; axis z) or sphere (radius)."""
+def collision_geometry(urdf: str | Path) -> list[Geometry]:
+    """Every link's geometry elements of a URDF, links in file order."""
+    return [g for geoms in link_geometry(urdf).values() for g in geoms]
 
-    link: str
-    kind: str
-    origin: Array  # 4×4, primitive frame in link frame
-    size: tuple[float, ...]
 
-    @property
-    def area(self) -> float:
-        """Surface area (m²)."""
-        if self.kind == "box":
-            x, y, z = self.size
-            return 2.0 * (x * y + y * z + x * z)
-        if self.kind == "cylinder":
-            r, h = self.size
-            return 2.0 * np.pi * r * (r + h)
-        (r,) = self.size
+def area(g: Geometry) -> float:
+    """Surface area of one element (m²; a mesh: its triangles' sum, scale applied)."""
+    if g.kind == "box":
+        x, y, z = g.size
+        return 2.0 * (x * y + y * z + x * z)
+    if g.kind == "cylinder":
+        r, h = g.size
+        return 2.0 * np.pi * r * (r + h)
+    if g.kind == "capsule":
+        r, h = g.size
+        return 2.0 * np.pi * r * h + 4.0 * np.pi * r * r
+    if g.kind == "sphere":
+        (r,) = g.size
         return 4.0 * np.pi * r * r
-
-
-def _floats(text: str | None, n: int, where: str) -> list[float]:
-    try:
-        vals = [float(x) for x in (text or " ".join(["0"] * n)).split()]
-    except ValueError:
-        raise FilterError(f"{where}: not {n} numbers: {text!r}") from None
-    if len(vals) != n:
-        raise FilterError(f"{where}: expected {n} numbers, got {text!r}")
-    return vals
-
-
-def collision_geometry(urdf: str | Path) -> list[Primitive]:
-    """Every ``<collision>`` primitive of a URDF file, in file order."""
-    path = Path(urdf)
-    try:
-        root = ET.fromstring(path.read_text())
-    except (OSError, ET.ParseError) as exc:
-        raise FilterError(f"{path}: cannot read URDF: {exc}") from None
-    out = []
-    for link in root.findall("link"):
-        name = link.get("name", "")
-        for col in link.findall("collision"):
-            where = f"{path}: link {name!r} collision"
-            o = col.find("origin")
-            xyz = _floats(o.get("xyz") if o is not None else None, 3, f"{where} xyz")
-            rpy = _floats(o.get("rpy") if o is not None else None, 3, f"{where} rpy")
-            T = homogeneous(rpy_to_matrix(rpy), xyz)
-            g = col.find("geometry")
-            shape = g[0] if g is not None and len(g) else None
-            if shape is None:
-                raise FilterError(f"{where}: no geometry")
-            if shape.tag == "box":
-                out.append(Primitive(name, "box", T, tuple(_floats(shape.get("size"), 3, where))))
-            elif shape.tag == "cylinder":
-                size = (float(shape.get("radius", "nan")), float(shape.get("length", "nan")))
-                out.append(Primitive(name, "cylinder", T, size))
-            elif shape.tag == "sphere":
-                out.append(Primitive(name, "sphere", T, (float(shape.get("radius", "nan")),)))
-            else:
-                raise FilterError(f"{where}: geometry <{shape.tag}> is not supported")
-    return out
+    return float(geometry_mesh(g).area)
 
 
 def _box(size: tuple[float, ...], n: int, rng: np.random.Generator) -> Array:
@@ -112,18 +71,40 @@ def _sphere(size: tuple[float, ...], n: int, rng: np.random.Generator) -> Array:
     return size[0] * v / np.linalg.norm(v, axis=1)[:, None]
 
 
-def sample_surface(prim: Primitive, n: int, rng: np.random.Generator) -> Array:
-    """``n`` points uniformly on the primitive's surface, in its link's frame."""
-    local = {"box": _box, "cylinder": _cylinder, "sphere": _sphere}[prim.kind](prim.size, n, rng)
-    return transform_points(prim.origin, local)
+def _capsule(size: tuple[float, ...], n: int, rng: np.random.Generator) -> Array:
+    """Side of the cylinder (radius r, length h along z) and its two hemispherical caps."""
+    r, h = size
+    side = 2 * np.pi * r * h
+    on_side = rng.random(n) < side / (side + 4 * np.pi * r * r)
+    phi = rng.random(n) * 2 * np.pi
+    tube = np.stack([r * np.cos(phi), r * np.sin(phi), (rng.random(n) - 0.5) * h], axis=1)
+    ball = _sphere((r,), n, rng)
+    ball[:, 2] += np.sign(ball[:, 2]) * h / 2
+    return np.where(on_side[:, None], tube, ball)
 
 
-def sample_links(prims: list[Primitive], spacing: float = 0.01,
+_PRIMITIVES = {"box": _box, "cylinder": _cylinder, "sphere": _sphere, "capsule": _capsule}
+
+
+def sample_surface(g: Geometry, n: int, rng: np.random.Generator) -> Array:
+    """``n`` points uniformly on the element's surface, in its link's frame (a mesh:
+    area-weighted on its triangles, seeded from ``rng``)."""
+    if g.kind == "mesh":
+        import trimesh
+
+        pts, _ = trimesh.sample.sample_surface(geometry_mesh(g), n,
+                                               seed=int(rng.integers(2**31)))
+        return np.asarray(pts, dtype=float)
+    return transform_points(g.origin, _PRIMITIVES[g.kind](g.size, n, rng))
+
+
+def sample_links(geoms: list[Geometry], spacing: float = 0.01,
                  seed: int = 0) -> dict[str, Array]:
-    """Surface points of every link (link frame), about one per spacing² of area."""
+    """Surface points of every link (link frame), about one per spacing² (m²) of area,
+    at least 16 per element; ``seed`` fixes the draw."""
     rng = np.random.default_rng(seed)
     out: dict[str, list[Array]] = {}
-    for p in prims:
-        n = max(16, int(np.ceil(p.area / spacing**2)))
-        out.setdefault(p.link, []).append(sample_surface(p, n, rng))
+    for g in geoms:
+        n = max(16, int(np.ceil(area(g) / spacing**2)))
+        out.setdefault(g.link, []).append(sample_surface(g, n, rng))
     return {k: np.concatenate(v) for k, v in out.items()}

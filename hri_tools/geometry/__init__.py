@@ -1,30 +1,24 @@
-"""Quaternions (Appendix B), transforms, and point-segment distance."""
+"""Quaternions (Appendix B), transforms, and point-segment distance.
 
-from hri_tools.geometry import quaternion
-from hri_tools.geometry.camera import PinholeCamera
-from hri_tools.geometry.segment import closest_point_on_segment, segment_parameter
-from hri_tools.geometry.transforms import (
-    axis_angle_to_matrix,
-    euler_zyx_to_matrix,
-    homogeneous,
-    invert,
-    matrix_to_euler_zyx,
-    rpy_to_matrix,
-    skew,
-    transform_points,
-)
+The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`).
+"""
 
-__all__ = [
-    "PinholeCamera",
-    "axis_angle_to_matrix",
-    "closest_point_on_segment",
-    "euler_zyx_to_matrix",
-    "homogeneous",
-    "invert",
-    "matrix_to_euler_zyx",
-    "quaternion",
-    "rpy_to_matrix",
-    "segment_parameter",
-    "skew",
-    "transform_points",
-]
+from hri_tools import lazy_exports
+
+_EXPORTS = {
+    "quaternion": ".",
+    "PinholeCamera": "camera",
+    "closest_point_on_segment": "segment",
+    "segment_parameter": "segment",
+    "axis_angle_to_matrix": "transforms",
+    "euler_zyx_to_matrix": "transforms",
+    "homogeneous": "transforms",
+    "invert": "transforms",
+    "matrix_to_euler_zyx": "transforms",
+    "rpy_to_matrix": "transforms",
+    "skew": "transforms",
+    "transform_points": "transforms",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

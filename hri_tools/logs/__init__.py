@@ -1,44 +1,37 @@
-"""The hri log format (MCAP, ros2 profile, CDR): writer, reader, checks, conversion."""
+"""The hri log format (MCAP, ros2 profile, CDR): writer, reader, checks, conversion.
 
-from hri_tools.logs import schemas
-from hri_tools.logs.errors import (
-    ConvertError,
-    DoctorFailedError,
-    LogError,
-    LogFormatError,
-    LogTopicError,
-    LogWriteError,
-    RecordingInterrupted,
-)
-from hri_tools.logs.frames import DepthFrame
-from hri_tools.logs.images import CameraModel
-from hri_tools.logs.info import LogInfo, log_info
-from hri_tools.logs.interpolate import DEFAULT_TOLERANCE_NS, JointMatch, JointTrajectory
-from hri_tools.logs.reader import ImageFrame, LogReader, PointCloud, PoseSeries, TopicInfo
-from hri_tools.logs.writer import PARTIAL_SUFFIX, LogWriter, partial_path
+The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`),
+so that importing the package loads neither ``mcap`` nor numba.
+"""
 
-__all__ = [
-    "DEFAULT_TOLERANCE_NS",
-    "PARTIAL_SUFFIX",
-    "CameraModel",
-    "ConvertError",
-    "DepthFrame",
-    "DoctorFailedError",
-    "ImageFrame",
-    "JointMatch",
-    "JointTrajectory",
-    "LogError",
-    "LogFormatError",
-    "LogInfo",
-    "LogReader",
-    "LogTopicError",
-    "LogWriteError",
-    "LogWriter",
-    "PointCloud",
-    "PoseSeries",
-    "RecordingInterrupted",
-    "TopicInfo",
-    "log_info",
-    "partial_path",
-    "schemas",
-]
+from hri_tools import lazy_exports
+
+_EXPORTS = {
+    "schemas": ".",
+    "ConvertError": "errors",
+    "DoctorFailedError": "errors",
+    "LogError": "errors",
+    "LogFormatError": "errors",
+    "LogTopicError": "errors",
+    "LogValueError": "errors",
+    "LogWriteError": "errors",
+    "RecordingInterrupted": "errors",
+    "DepthFrame": "frames",
+    "CameraModel": "images",
+    "LogInfo": "info",
+    "log_info": "info",
+    "DEFAULT_TOLERANCE_NS": "interpolate",
+    "JointMatch": "interpolate",
+    "JointTrajectory": "interpolate",
+    "ImageFrame": "reader",
+    "LogReader": "reader",
+    "PointCloud": "reader",
+    "PoseSeries": "reader",
+    "TopicInfo": "reader",
+    "PARTIAL_SUFFIX": "writer",
+    "LogWriter": "writer",
+    "partial_path": "writer",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

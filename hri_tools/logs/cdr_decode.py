@@ -197,8 +197,11 @@ def joint_state(data: memoryview | bytes,
 
 def _pose(c: Cursor) -> np.ndarray:
     from hri_tools.geometry import quaternion
+    from hri_tools.logs.validate import pose7
 
-    x, y, z, qx, qy, qz, qw = c.unpack(_F64x7, 8)
+    values = c.unpack(_F64x7, 8)
+    pose7(values)  # finite, non-zero quaternion (raises validate.BadValueError)
+    x, y, z, qx, qy, qz, qw = values
     T = np.eye(4)
     T[:3, :3] = quaternion.to_matrix(quaternion.normalize([qw, qx, qy, qz]))  # (B.3)
     T[:3, 3] = (x, y, z)

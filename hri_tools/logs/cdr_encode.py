@@ -20,12 +20,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from hri_tools.geometry import quaternion
 from hri_tools.logs.errors import LogWriteError
 
 ENCAPSULATION = b"\x00\x01\x00\x00"
 _ZEROS = tuple(b"\x00" * n for n in range(8))
 _U32 = struct.Struct("<I")
-_STAMP = struct.Struct("<iI")
+#: ``builtin_interfaces/Time`` (sec int32, nanosec uint32)
+STAMP = struct.Struct("<iI")
 _MAX_SEC = 2**31 - 1
 
 
@@ -98,7 +100,7 @@ class CdrBuffer:
 
     def header(self, stamp_ns: int, frame_id: str) -> None:
         """A ``std_msgs/Header``: stamp (sec, nanosec) and frame_id."""
-        self.pack(_STAMP, 4, *split_stamp(stamp_ns))
+        self.pack(STAMP, 4, *split_stamp(stamp_ns))
         self.string(frame_id)
 
 
@@ -174,36 +176,42 @@ def names(texts: Sequence[str]) -> bytes:
 
 
 _VEC3 = struct.Struct("<3d")
-_POSE = struct.Struct("<7d")
+#: ``geometry_msgs/Pose`` (x, y, z, qx, qy, qz, qw) float64
+POSE = struct.Struct("<7d")
 
 
 def pose_values(T: np.ndarray) -> tuple[float, ...]:
-    """(x, y, z, qx, qy, qz, qw) of a 4x4 homogeneous transform (ROS order: scalar last)."""
-    from hri_tools.geometry import quaternion
-
+    """(x, y, z, qx, qy, qz, qw) of a 4x4 homogeneous transform (ROS order: scalar last);
+    a (7,) array is already that and is passed through unchanged."""
+    if T.shape == (7,):
+        return tuple(float(x) for x in T)
     q = quaternion.from_matrix(T[:3, :3])  # scalar first, (B.5)-(B.6)
     p = T[:3, 3]
     return (float(p[0]), float(p[1]), float(p[2]),
             float(q[1]), float(q[2]), float(q[3]), float(q[0]))
 
 
-def tf_message(stamps_ns: Sequence[int], transforms: Sequence[tuple[str, str, np.ndarray]]
-               ) -> CdrBuffer:
-    """``tf2_msgs/msg/TFMessage``: one ``TransformStamped`` per (parent, child, T) and stamp."""
-    b = CdrBuffer()
-    b.u32(len(transforms))
-    for stamp_ns, (parent, child, T) in zip(stamps_ns, transforms, strict=True):
-        b.header(stamp_ns, parent)
-        b.string(child)
-        b.pack(_POSE, 8, *pose_values(T))
-    return b
+def pose_rows(T: np.ndarray) -> np.ndarray:
+    """(..., 7) ROS poses (x, y, z, qx, qy, qz, qw) of (..., 4, 4) homogeneous transforms,
+    quaternions by :func:`hri_tools.geometry.quaternion.from_matrices` (eqs. (B.5)-(B.6)):
+    row for row the values of :func:`pose_values`, bit for bit. A (..., 7) array is
+    already poses and is returned as it is."""
+    T = np.asarray(T, dtype=np.float64)
+    if T.shape[-1:] == (7,):
+        return T
+    q = quaternion.from_matrices(T[..., :3, :3])
+    out = np.empty((*T.shape[:-2], 7))
+    out[..., :3] = T[..., :3, 3]
+    out[..., 3:6] = q[..., 1:]
+    out[..., 6] = q[..., 0]
+    return out
 
 
 def pose_stamped(stamp_ns: int, frame_id: str, T: np.ndarray) -> CdrBuffer:
     """``geometry_msgs/msg/PoseStamped``."""
     b = CdrBuffer()
     b.header(stamp_ns, frame_id)
-    b.pack(_POSE, 8, *pose_values(T))
+    b.pack(POSE, 8, *pose_values(T))
     return b
 
 
@@ -213,7 +221,7 @@ def pose_array(stamp_ns: int, frame_id: str, poses: Sequence[np.ndarray]) -> Cdr
     b.header(stamp_ns, frame_id)
     b.u32(len(poses))
     for T in poses:
-        b.pack(_POSE, 8, *pose_values(T))
+        b.pack(POSE, 8, *pose_values(T))
     return b
 
 

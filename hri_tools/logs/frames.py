@@ -13,14 +13,14 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hri_tools.logs import mcap_read as mr
 from hri_tools.logs import schemas as sch
 from hri_tools.logs.cdr_decode import CdrError
 from hri_tools.logs.chunk_scan import chunk_groups
+from hri_tools.logs.errors import LogValueError
 from hri_tools.logs.images import depth_array
 from hri_tools.logs.interpolate import (
     DEFAULT_TOLERANCE_NS,
@@ -28,6 +28,7 @@ from hri_tools.logs.interpolate import (
     JointStream,
 )
 from hri_tools.logs.joint_block import decode_block, decode_rows
+from hri_tools.logs.validate import BadValueError
 
 if TYPE_CHECKING:
     from hri_tools.logs.reader import LogReader
@@ -73,7 +74,7 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
     ``joints_topic=None`` reads frames alone. The image topic must have its
     ``camera_info`` sibling unless ``require_camera_info`` is False.
     """
-    depth = reader.topic(topic, sch.IMAGE)
+    reader.topic(topic, sch.IMAGE)
     if require_camera_info:
         info_topic = sch.camera_info_topic(topic)
         if info_topic not in reader.topics:
@@ -82,12 +83,9 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
             raise LogTopicError(f"{reader.path}: image topic {topic} has no camera_info "
                                 f"({info_topic} missing)")
     if joints_topic is None:
-        for k, (info, m) in enumerate(reader.messages([topic], start_ns, end_ns)):
-            msg = reader.decode(info, m)
-            yield DepthFrame(k, msg.stamp_ns, m.log_time, msg.frame_id,
-                             depth_array(msg, topic), None)
+        yield from _frames_alone(reader, topic, start_ns, end_ns)
         return
-    js = reader.topic(joints_topic, sch.JOINT_STATE)
+    reader.topic(joints_topic, sch.JOINT_STATE)
     mt = _Matcher(reader, topic, joints_topic, tolerance_ns)
     lo = None if start_ns is None else start_ns - JOINT_MARGIN_NS
     hi = None if end_ns is None else end_ns + JOINT_MARGIN_NS
@@ -96,25 +94,22 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
         return (start_ns is None or log_time >= start_ns) and \
             (end_ns is None or log_time < end_ns)
 
-    try:
-        chunks = chunk_groups(reader, [depth.channel_id, js.channel_id], lo, hi)
-    except ValueError:  # chunks overlap in time: message by message, merged
-        chunks = None
-    if chunks is not None:
+    chunks = chunk_groups(reader, [topic, joints_topic], lo, hi)
+    if chunks is not None:  # the compiled path (indexed layout)
         for buf, groups in chunks:
-            g = groups[js.channel_id]
+            g = groups[joints_topic]
             if not mt.preloaded and len(g.log_time):
                 mt.add_joints(g.rows(buf), lambda g=g, buf=buf: [
-                    g.message(buf, i, js.channel_id) for i in range(len(g.log_time))])
-            g = groups[depth.channel_id]
+                    g.message(buf, i) for i in range(len(g.log_time))])
+            g = groups[topic]
             for i in range(len(g.log_time)):
                 if in_range(int(g.log_time[i])):
-                    mt.add_frame(g.message(buf, i, depth.channel_id))
+                    mt.add_frame(g.message(buf, i))
             yield from mt.emit()
-    else:
-        batch: list[mr.RawMessage] = []  # joint messages not decoded yet
+    else:  # through the library: message by message, every channel merged
+        batch: list[Any] = []  # joint messages not decoded yet
         for info, m in reader.messages([topic, joints_topic], lo, hi):
-            if info.channel_id == js.channel_id:
+            if info.topic == joints_topic:
                 if mt.preloaded:
                     continue
                 batch.append(m)
@@ -122,7 +117,7 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
                     continue
                 mt.add_joints(None, lambda b=batch: b)
                 batch = []
-            elif info.channel_id == depth.channel_id:
+            else:
                 if not in_range(m.log_time):
                     continue
                 mt.add_frame(m)
@@ -131,6 +126,22 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
             mt.add_joints(None, lambda: batch)
     mt.stream.finished = True
     yield from mt.emit()
+
+
+def _frames_alone(reader: LogReader, topic: str, start_ns: int | None, end_ns: int | None
+                  ) -> Iterator[DepthFrame]:
+    """Depth frames without joints: the compiled scan on an indexed log, else the library."""
+    info = reader.topic(topic)
+    chunks = chunk_groups(reader, [topic], start_ns, end_ns)
+    if chunks is None:
+        messages: Iterator[Any] = (m for _, m in reader.messages([topic], start_ns, end_ns))
+    else:
+        messages = (g.message(buf, i) for buf, groups in chunks
+                    for g in (groups[topic],) for i in range(len(g.log_time)))
+    for k, m in enumerate(messages):
+        msg = reader.decode(info, m)
+        yield DepthFrame(k, msg.stamp_ns, m.log_time, msg.frame_id, depth_array(msg, topic),
+                         None)
 
 
 class _Matcher:
@@ -151,7 +162,7 @@ class _Matcher:
         self.index = 0
 
     def add_joints(self, rows: np.ndarray | None,
-                   messages: Callable[[], list[mr.RawMessage]]) -> None:
+                   messages: Callable[[], list[Any]]) -> None:
         """Joint messages: decoded as one block when they share one layout
         (:mod:`joint_block`; ``rows``: the messages as the rows of one array, when
         they are all as long), else one by one (``messages()``)."""
@@ -160,6 +171,9 @@ class _Matcher:
                 decode_block([bytes(m.data) for m in messages()])
         except CdrError:
             block = None
+        except BadValueError as exc:
+            raise LogValueError(self.reader.path, self.joints_topic, exc.field,
+                                exc.detail) from None
         if block is not None:
             self.stream.add_block(block.stamps_ns, block.names, block.position,
                                   block.velocity)
@@ -168,7 +182,7 @@ class _Matcher:
             msg = self.reader.decode(self.js, m, names_cache=self.names_cache)
             self.stream.add(msg.stamp_ns, msg.names, msg.position, msg.velocity)
 
-    def add_frame(self, m: mr.RawMessage) -> None:
+    def add_frame(self, m: Any) -> None:
         """A depth message; loads the joint states in a pass of their own when frames
         pile up (joint states logged far behind the images)."""
         msg = self.reader.decode(self.depth, m)

@@ -48,6 +48,9 @@ def depth_array(msg: ImageMsg, topic: str) -> np.ndarray:
                                 "millimetres (convert the bag with `hri convert`)")
         raise LogTopicError(f"{topic}: unknown depth encoding {msg.encoding!r} "
                             "(expected 16UC1 millimetres)")
+    if msg.is_bigendian:
+        raise LogTopicError(f"{topic}: big-endian depth image (expected little-endian 16UC1 "
+                            "millimetres)")
     return image_array(msg, topic)
 
 

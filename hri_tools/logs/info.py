@@ -1,11 +1,18 @@
-"""What ``hri info`` shows: duration, topics, types, counts, rates, sizes, encodings,
-camera models and joint names of a log, read from its summary and indexes."""
+"""What ``hri info`` shows: duration, topics (with their channel counts), types, counts,
+rates, sizes, encodings, camera models and joint names of a log.
+
+Counts and log-time spans come from the message indexes of an indexed log, from
+the linear scan otherwise (:mod:`layout`), or, on an indexed log whose chunks lack
+message indexes, from reading the messages: they always equal what the ``mcap``
+stream reader counts."""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from hri_tools.logs import mcap_read as mr
 from hri_tools.logs import schemas as sch
@@ -20,6 +27,7 @@ class TopicSummary:
     topic: str
     type: str
     count: int
+    channels: int
     first_ns: int | None
     last_ns: int | None
     rate_hz: float | None
@@ -60,6 +68,7 @@ class LogInfo:
     message_count: int
     chunk_count: int
     compression: list[str]
+    layout: str
     metadata: dict[str, dict[str, str]]
     topics: list[TopicSummary] = field(default_factory=list)
     cameras: list[CameraSummary] = field(default_factory=list)
@@ -70,29 +79,66 @@ class LogInfo:
         return asdict(self)
 
 
+def topic_times(r: LogReader) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per topic (all its channels), the sorted log times (ns) of its messages and their
+    sizes (bytes: message data in a linear scan, records from the message indexes)."""
+    per: dict[int, tuple[np.ndarray, np.ndarray]] | None = None
+    if r.linear is not None:
+        lin = r.linear
+        per = {}
+        for c in np.unique(lin.channel):
+            m = lin.channel == c
+            per[int(c)] = (lin.log_time[m], lin.size[m])
+    else:
+        with open(r.path, "rb") as f:
+            per = mr.message_index_times(f, r.index)
+    if per is None:  # chunks without message indexes: read the messages
+        acc: dict[int, tuple[list[int], list[int]]] = {}
+        for _, m in r.messages():
+            a = acc.setdefault(m.channel_id, ([], []))
+            a[0].append(m.log_time)
+            a[1].append(len(m.data))
+        per = {c: (np.array(t, np.int64), np.array(z, np.int64)) for c, (t, z) in acc.items()}
+    out = {}
+    for name, t in r.topics.items():
+        parts = [per[c] for c in t.channel_ids if c in per]
+        times = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.int64)
+        sizes = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.int64)
+        order = np.argsort(times, kind="stable")
+        out[name] = (times[order], sizes[order])
+    return out
+
+
 def log_info(path: str | Path) -> LogInfo:
     """Summarise the log at ``path`` (decodes only the first message of image, camera_info
     and joint-state topics)."""
     with LogReader(path) as r:
         idx = r.index
-        with open(r.path, "rb") as f:
-            times = mr.read_message_indexes(f, idx)
+        times = topic_times(r)
+        if r.linear is not None:
+            chunks, compression = r.linear.chunks, sorted(r.linear.compression)
+        else:
+            chunks = len(idx.chunk_indexes)
+            compression = sorted({c.compression or "none" for c in idx.chunk_indexes})
         info = LogInfo(
             path=str(r.path), file_size=idx.size, profile=r.profile, library=r.library,
             start_ns=r.start_ns, end_ns=r.end_ns, duration_s=r.duration_s,
-            message_count=r.message_count, chunk_count=len(idx.chunk_indexes),
-            compression=sorted({c.compression or "none" for c in idx.chunk_indexes}),
+            message_count=r.message_count, chunk_count=chunks, compression=compression,
+            layout="indexed" if idx.indexed else f"linear scan ({idx.reason})",
             metadata=r.metadata)
         for name in sorted(r.topics):
             t = r.topics[name]
-            entries = times.get(t.channel_id, [])
-            first = min((e[0] for e in entries), default=None)
-            last = max((e[0] for e in entries), default=None)
+            stamps, sizes = times[name]
+            first = int(stamps[0]) if len(stamps) else None
+            last = int(stamps[-1]) if len(stamps) else None
             rate = None
-            if first is not None and last is not None and last > first and len(entries) > 1:
-                rate = (len(entries) - 1) / ((last - first) / 1e9)
-            ts = TopicSummary(name, t.type, t.count, first, last, rate,
-                              sum(e[1] for e in entries))
+            if first is not None and last is not None and last > first and len(stamps) > 1:
+                rate = (len(stamps) - 1) / ((last - first) / 1e9)
+            ts = TopicSummary(name, t.type, len(stamps), len(t.channel_ids), first, last, rate,
+                              int(sizes.sum()))
+            if t.conflict:  # the channels disagree: nothing more to decode
+                info.topics.append(ts)
+                continue
             if t.type == sch.IMAGE and t.count:
                 _, msg = next(r.decoded(name))
                 ts.encoding, ts.frame_id = msg.encoding, msg.frame_id

@@ -6,7 +6,11 @@ everywhere except the stamp and the numbers. :func:`decode_block` checks exactly
 that (byte for byte, against the first message) and reads stamps, positions and
 velocities as strided views of all the messages stacked; it returns None when
 the messages differ in any other byte, and the caller decodes them one by one
-(:func:`cdr_decode.joint_state`), which gives the same values.
+(:func:`cdr_decode.joint_state`), which gives the same values. Blocks are checked
+by :func:`validate.joint_arrays`, as single messages are.
+
+:func:`read_trajectory` takes the messages from the compiled chunk scan on an
+indexed log (:mod:`chunk_scan`), else from :meth:`LogReader.messages`.
 """
 
 from __future__ import annotations
@@ -14,11 +18,17 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from itertools import islice
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hri_tools.logs.cdr_decode import CdrError, Cursor, joint_state
+from hri_tools.logs.errors import LogValueError
 from hri_tools.logs.interpolate import JointTrajectory
+from hri_tools.logs.validate import BadValueError, joint_arrays
+
+if TYPE_CHECKING:
+    from hri_tools.logs.reader import LogReader
 
 _HEADER = 4  # CDR encapsulation header
 
@@ -84,6 +94,10 @@ def decode_rows(raw: np.ndarray) -> JointBlock | None:
 
     pos = doubles(*seqs[0])
     vel = doubles(*seqs[1]) if seqs[1][1] == n else None
+    if seqs[1][1] not in (0, n) or seqs[2][1] not in (0, n):
+        return None  # the message-by-message pass names the bad field
+    eff = doubles(*seqs[2]) if seqs[2][1] == n else None  # checked as one message's
+    joint_arrays(names, pos, vel, eff)  # raises validate.BadValueError
     return JointBlock(sec * 1_000_000_000 + nsec, names, pos, vel)
 
 
@@ -109,6 +123,41 @@ def block_trajectory(datas: Iterator[bytes], topic: str,
             break
     if not blocks:
         return None
+    return _join(topic, blocks)
+
+
+def read_trajectory(reader: LogReader, topic: str, start_ns: int | None,
+                    end_ns: int | None) -> JointTrajectory | None:
+    """Every joint state of ``topic`` logged in [start_ns, end_ns), decoded as blocks;
+    None when they do not share one layout (then decode them one by one)."""
+    from hri_tools.logs.chunk_scan import chunk_groups
+
+    try:
+        chunks = chunk_groups(reader, [topic], start_ns, end_ns)
+        if chunks is None:
+            return block_trajectory((bytes(m.data) for _, m in
+                                     reader.messages([topic], start_ns, end_ns)), topic)
+        blocks = []
+        for buf, groups in chunks:
+            g = groups[topic]
+            if len(g.log_time) == 0:
+                continue
+            rows = g.rows(buf)
+            b = decode_rows(rows) if rows is not None else None
+            if b is None or (blocks and (b.names != blocks[0].names or
+                                         (b.velocity is None) != (blocks[0].velocity is None))):
+                return None
+            blocks.append(b)
+    except CdrError:
+        return None
+    except BadValueError as exc:
+        raise LogValueError(reader.path, topic, exc.field, exc.detail) from None
+    if not blocks:
+        return None
+    return _join(topic, blocks)
+
+
+def _join(topic: str, blocks: list[JointBlock]) -> JointTrajectory | None:
     stamps = np.concatenate([b.stamps_ns for b in blocks])
     if not bool(np.all(np.diff(stamps) >= 0)):
         return None

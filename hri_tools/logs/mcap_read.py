@@ -1,47 +1,64 @@
-"""Low-level MCAP reading: summary/index, chunks, messages as zero-copy views.
+"""The compiled-path helpers of the indexed reader: chunks and message indexes.
 
-The summary section is parsed with the ``mcap`` package's record classes;
-chunks are read, checked and decompressed here, and their records walked with
-:func:`struct.unpack_from`, so a message's data is a :class:`memoryview` into
-the decompressed chunk (no copy). Every failure raises
+Used only on logs whose summary is complete (:mod:`layout`), by the chunk scan of
+:mod:`chunk_scan` (depth frames, joint-state blocks) and by ``hri info``. A
+chunk is read, its declared sizes checked against the caps of :mod:`validate`,
+decompressed and CRC-checked here; its messages are then located by
+:func:`chunk_scan.scan`. Everything else reads through the ``mcap`` library
+(:mod:`reader`, :mod:`linear`). Every failure raises
 :class:`~hri_tools.logs.errors.LogFormatError` naming the file and offset.
 """
 
 from __future__ import annotations
 
-import heapq
 import io
+import itertools
 import struct
 import zlib
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
+import numpy as np
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.records import (
-    Channel,
-    ChunkIndex,
-    Footer,
-    Header,
-    Metadata,
-    MetadataIndex,
-    Schema,
-    Statistics,
+from mcap.records import Attachment, Channel, ChunkIndex, Header, Metadata, Schema
+
+from hri_tools.logs.chunk_data import decompress
+from hri_tools.logs.errors import LogFormatError
+from hri_tools.logs.layout import (
+    LIBRARY_ERRORS,
+    MAGIC,
+    RECOVER_HINT,
+    check_magic,
+    read_header,
 )
 
-from hri_tools.logs.errors import LogFormatError
+if TYPE_CHECKING:
+    from hri_tools.logs.layout import Layout
 
-MAGIC = b"\x89MCAP0\r\n"
-FOOTER_RECORD_SIZE = 1 + 8 + 8 + 8 + 4
+__all__ = [
+    "MAGIC",
+    "RECOVER_HINT",
+    "ChunkDecoder",
+    "RawMessage",
+    "check_magic",
+    "iter_records",
+    "message_index_times",
+    "parse_record",
+    "read_chunk",
+    "read_header",
+    "select_chunks",
+]
+
 _REC = struct.Struct("<BQ")
-_MSG = struct.Struct("<HIQQ")  # channel, sequence, log_time, publish_time
 _CHUNK = struct.Struct("<QQQI")  # start, end, uncompressed size, crc
 _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
-RECOVER_HINT = "run `hri doctor LOG --recover OUT` to save what can be read"
+_RECORD_CLASSES = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel,
+                   Opcode.METADATA: Metadata, Opcode.ATTACHMENT: Attachment}
 
 
 @dataclass
@@ -55,48 +72,6 @@ class RawMessage:
     data: memoryview
 
 
-@dataclass
-class McapIndex:
-    """What the summary section of an MCAP file says."""
-
-    path: Path
-    size: int
-    header: Header
-    footer: Footer
-    schemas: dict[int, Schema] = field(default_factory=dict)
-    channels: dict[int, Channel] = field(default_factory=dict)
-    statistics: Statistics | None = None
-    chunk_indexes: list[ChunkIndex] = field(default_factory=list)
-    metadata_indexes: list[MetadataIndex] = field(default_factory=list)
-
-
-def check_magic(f: BinaryIO, path: Path) -> int:
-    """Check the leading magic; returns the file size."""
-    size = f.seek(0, io.SEEK_END)
-    f.seek(0)
-    if f.read(8) != MAGIC:
-        raise LogFormatError(f"{path}: not an MCAP file (bad magic)")
-    return size
-
-
-def read_header(f: BinaryIO, path: Path) -> Header:
-    """The Header record right after the magic."""
-    f.seek(8)
-    head = f.read(9)
-    if len(head) < 9:
-        raise LogFormatError(f"{path}: truncated inside the MCAP header")
-    opcode, length = _REC.unpack(head)
-    body = f.read(length)
-    if opcode != Opcode.HEADER or len(body) < length:
-        raise LogFormatError(f"{path}: MCAP header record missing or cut short")
-    return parse_record(Opcode.HEADER, body, path)
-
-
-_RECORD_CLASSES = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel,
-                   Opcode.STATISTICS: Statistics, Opcode.CHUNK_INDEX: ChunkIndex,
-                   Opcode.METADATA_INDEX: MetadataIndex, Opcode.METADATA: Metadata}
-
-
 def parse_record(opcode: int, body: bytes | memoryview, path: Path):  # type: ignore[no-untyped-def]
     """Parse one record body with the ``mcap`` record class of ``opcode`` (None if unknown)."""
     cls = _RECORD_CLASSES.get(opcode)
@@ -104,68 +79,8 @@ def parse_record(opcode: int, body: bytes | memoryview, path: Path):  # type: ig
         return None
     try:
         return cls.read(ReadDataStream(io.BytesIO(bytes(body))))
-    except (McapError, ValueError, struct.error, UnicodeDecodeError) as exc:
+    except (McapError, *LIBRARY_ERRORS) as exc:
         raise LogFormatError(f"{path}: bad {cls.__name__} record: {exc}") from None
-
-
-def read_index(f: BinaryIO, path: Path) -> McapIndex:
-    """Header, footer and summary of a complete MCAP file (footer CRC checked)."""
-    size = check_magic(f, path)
-    header = read_header(f, path)
-    if size < 8 + FOOTER_RECORD_SIZE + 8:
-        raise LogFormatError(f"{path}: truncated (no footer); {RECOVER_HINT}")
-    f.seek(size - 8 - FOOTER_RECORD_SIZE)
-    tail = f.read(FOOTER_RECORD_SIZE + 8)
-    if tail[-8:] != MAGIC or tail[0] != Opcode.FOOTER:
-        raise LogFormatError(f"{path}: truncated (no footer); {RECOVER_HINT}")
-    summary_start, offset_start, summary_crc = struct.unpack_from("<QQI", tail, 9)
-    footer = Footer(summary_start=summary_start, summary_offset_start=offset_start,
-                    summary_crc=summary_crc)
-    index = McapIndex(path=path, size=size, header=header, footer=footer)
-    if summary_start == 0:
-        raise LogFormatError(f"{path}: MCAP file without a summary section; {RECOVER_HINT}")
-    footer_pos = size - 8 - FOOTER_RECORD_SIZE
-    if not 8 < summary_start <= footer_pos:
-        raise LogFormatError(f"{path}: footer points outside the file; {RECOVER_HINT}")
-    f.seek(summary_start)
-    summary = f.read(footer_pos - summary_start)
-    if summary_crc != 0:
-        crc = zlib.crc32(summary)
-        crc = zlib.crc32(tail[:1 + 8 + 16], crc)
-        if crc != summary_crc:
-            raise LogFormatError(f"{path}: summary section CRC mismatch; {RECOVER_HINT}")
-    try:
-        for opcode, body in iter_records(summary, path, summary_start):
-            record = parse_record(opcode, body, path)
-            if isinstance(record, Schema):
-                index.schemas[record.id] = record
-            elif isinstance(record, Channel):
-                index.channels[record.id] = record
-            elif isinstance(record, Statistics):
-                index.statistics = record
-            elif isinstance(record, ChunkIndex):
-                index.chunk_indexes.append(record)
-            elif isinstance(record, MetadataIndex):
-                index.metadata_indexes.append(record)
-    except LogFormatError as exc:
-        raise LogFormatError(f"bad summary section: {exc}; {RECOVER_HINT}") from None
-    for ci in index.chunk_indexes:
-        if ci.chunk_start_offset + ci.chunk_length > summary_start:
-            raise LogFormatError(f"{path}: chunk index points past the data section")
-    index.chunk_indexes.sort(key=lambda ci: ci.chunk_start_offset)
-    return index
-
-
-def read_metadata(f: BinaryIO, index: McapIndex) -> list[Metadata]:
-    """Every Metadata record listed in the summary, in file order."""
-    out = []
-    for mi in sorted(index.metadata_indexes, key=lambda m: m.offset):
-        f.seek(mi.offset)
-        raw = f.read(mi.length)
-        if len(raw) < 9 or raw[0] != Opcode.METADATA:
-            raise LogFormatError(f"{index.path}: metadata index at {mi.offset} is wrong")
-        out.append(parse_record(Opcode.METADATA, raw[9:], index.path))
-    return out
 
 
 def zstd_has_checksum(data: memoryview | bytes) -> bool:
@@ -200,29 +115,12 @@ class ChunkDecoder:
         data = view[40 + n:40 + n + clen]
         if data.nbytes < clen:
             raise LogFormatError(f"{self.path}: chunk at offset {offset} is cut short")
-        try:
-            if compression == "zstd":
-                if self._zstd is None:
-                    import zstandard
+        where = f"{self.path}: chunk at offset {offset}"
+        if compression == "zstd" and self._zstd is None:
+            import zstandard
 
-                    self._zstd = zstandard.ZstdDecompressor()
-                records = self._zstd.decompress(data, max_output_size=usize)
-            elif compression == "lz4":
-                import lz4.frame
-
-                records = lz4.frame.decompress(data)
-            elif compression == "":
-                records = data
-            else:
-                raise LogFormatError(f"{self.path}: chunk at offset {offset}: unknown "
-                                     f"compression {compression!r}")
-        except LogFormatError:
-            raise
-        except Exception as exc:
-            raise LogFormatError(f"{self.path}: chunk at offset {offset}: cannot decompress "
-                                 f"({exc})") from None
-        if len(records) != usize:
-            raise LogFormatError(f"{self.path}: chunk at offset {offset}: size mismatch")
+            self._zstd = zstandard.ZstdDecompressor()
+        records = decompress(data, compression, usize, where, self._zstd)
         check = self.validate_crcs
         if check is None:
             check = not (compression == "zstd" and zstd_has_checksum(data))
@@ -257,38 +155,14 @@ def iter_records(records: bytes | memoryview, path: Path, offset: int
         pos += length
 
 
-def chunk_messages(records: bytes | memoryview, path: Path, offset: int,
-                   channels: set[int] | None = None) -> list[RawMessage]:
-    """Messages of a decoded chunk (only ``channels`` if given), sorted by log time."""
-    view = memoryview(records)
-    out: list[RawMessage] = []
-    pos, end = 0, view.nbytes
-    unpack_rec, unpack_msg = _REC.unpack_from, _MSG.unpack_from
-    while pos < end:
-        if pos + 9 > end:
-            raise LogFormatError(f"{path}: chunk at offset {offset}: record cut short")
-        opcode, length = unpack_rec(view, pos)
-        body = pos + 9
-        pos = body + length
-        if pos > end:
-            raise LogFormatError(f"{path}: chunk at offset {offset}: record cut short")
-        if opcode != Opcode.MESSAGE:
-            continue
-        if length < 22:
-            raise LogFormatError(f"{path}: chunk at offset {offset}: message cut short")
-        channel, seq, log_time, pub = unpack_msg(view, body)
-        if channels is not None and channel not in channels:
-            continue
-        out.append(RawMessage(channel, seq, log_time, pub, view[body + 22:pos]))
-    if any(out[i].log_time > out[i + 1].log_time for i in range(len(out) - 1)):
-        out.sort(key=lambda m: m.log_time)
-    return out
-
-
-def select_chunks(index: McapIndex, wanted: set[int] | None, start_ns: int | None,
+def select_chunks(index: Layout, wanted: set[int] | None, start_ns: int | None,
                   end_ns: int | None) -> tuple[list[ChunkIndex], bool]:
     """The chunks that may hold messages of ``wanted`` channels in [start_ns, end_ns),
-    in time order, and whether any two of them overlap in time."""
+    in time order, and whether reading them in that order could differ from the
+    library's order (log time, ties in file order): two of them overlap in time, or
+    one ends at the time the next starts while lying later in the file. (Chunks that
+    touch in file order are fine, and every hri log has them: the compiled path
+    stays in use.)"""
     chunks = []
     for ci in index.chunk_indexes:
         if start_ns is not None and ci.message_end_time < start_ns:
@@ -300,66 +174,42 @@ def select_chunks(index: McapIndex, wanted: set[int] | None, start_ns: int | Non
             continue
         chunks.append(ci)
     chunks.sort(key=lambda ci: (ci.message_start_time, ci.chunk_start_offset))
-    overlapping = any(chunks[i].message_end_time > chunks[i + 1].message_start_time
-                      for i in range(len(chunks) - 1))
+    overlapping = any(a.message_end_time > b.message_start_time
+                      or (a.message_end_time == b.message_start_time
+                          and a.chunk_start_offset > b.chunk_start_offset)
+                      for a, b in itertools.pairwise(chunks))
     return chunks, overlapping
 
 
-def iter_messages(f: BinaryIO, index: McapIndex, decoder: ChunkDecoder,
-                  channels: Iterable[int] | None = None, start_ns: int | None = None,
-                  end_ns: int | None = None) -> Iterator[RawMessage]:
-    """Messages in log-time order (ties in file order), start inclusive, end exclusive."""
-    wanted = None if channels is None else set(channels)
-    chunks, overlapping = select_chunks(index, wanted, start_ns, end_ns)
-
-    def keep(m: RawMessage) -> bool:
-        return (start_ns is None or m.log_time >= start_ns) and \
-            (end_ns is None or m.log_time < end_ns)
-
-    if not overlapping:
-        for ci in chunks:
-            records = read_chunk(f, ci, decoder)
-            for m in chunk_messages(records, index.path, ci.chunk_start_offset, wanted):
-                if keep(m):
-                    yield m
-        return
-    # chunks overlap in time: merge lazily, loading a chunk when its start comes up
-    heap: list[tuple[int, int, int, object]] = [
-        (ci.message_start_time, k, -1, ci) for k, ci in enumerate(chunks)]
-    heapq.heapify(heap)
-    while heap:
-        _t, k, i, item = heapq.heappop(heap)
-        if i < 0:
-            assert isinstance(item, ChunkIndex)
-            records = read_chunk(f, item, decoder)
-            msgs = chunk_messages(records, index.path, item.chunk_start_offset, wanted)
-            for j, m in enumerate(msgs):
-                heapq.heappush(heap, (m.log_time, k, j, m))
-        else:
-            assert isinstance(item, RawMessage)
-            if keep(item):
-                yield item
-
-
-def read_message_indexes(f: BinaryIO, index: McapIndex) -> dict[int, list[tuple[int, int]]]:
-    """Per channel, (log_time, uncompressed size) of every message, from the MessageIndex
-    records after each chunk (no decompression); channels of chunks without them are absent."""
-    out: dict[int, list[tuple[int, int]]] = {}
+def message_index_times(f: BinaryIO, index: Layout
+                        ) -> dict[int, tuple[np.ndarray, np.ndarray]] | None:
+    """Per channel, the log times (ns) and record sizes (bytes) of its messages, from the
+    MessageIndex records after each chunk (no decompression); None when a chunk has
+    none (then only reading the messages tells)."""
+    times: dict[int, list[np.ndarray]] = {}
+    sizes: dict[int, list[np.ndarray]] = {}
     for ci in index.chunk_indexes:
-        if ci.message_index_length == 0:
-            continue
+        if ci.message_index_length == 0 or not ci.message_index_offsets:
+            return None
         f.seek(ci.chunk_start_offset + ci.chunk_length)
         raw = f.read(ci.message_index_length)
-        entries: list[tuple[int, int, int]] = []  # offset, channel, log_time
+        per: list[tuple[int, np.ndarray]] = []
         for opcode, body in iter_records(raw, index.path, ci.chunk_start_offset):
             if opcode != Opcode.MESSAGE_INDEX or body.nbytes < 6:
                 continue
             channel = struct.unpack_from("<H", body, 0)[0]
             (n,) = _U32.unpack_from(body, 2)
-            pairs = struct.unpack_from(f"<{n // 8}Q", body, 6)
-            entries.extend((pairs[k + 1], channel, pairs[k]) for k in range(0, len(pairs), 2))
-        entries.sort()
-        for k, (offset, channel, log_time) in enumerate(entries):
-            nxt = entries[k + 1][0] if k + 1 < len(entries) else ci.uncompressed_size
-            out.setdefault(channel, []).append((log_time, nxt - offset))
-    return out
+            if n % 16 or 6 + n > body.nbytes:
+                raise LogFormatError(f"{index.path}: bad message index after the chunk at "
+                                     f"offset {ci.chunk_start_offset}")
+            per.append((channel, np.frombuffer(body[6:6 + n], dtype="<u8").reshape(-1, 2)
+                        .astype(np.int64)))
+        if not per:
+            return None
+        offsets = np.sort(np.concatenate([p[:, 1] for _, p in per] + [
+            np.array([ci.uncompressed_size], dtype=np.int64)]))
+        for channel, p in per:
+            nxt = offsets[np.searchsorted(offsets, p[:, 1], side="right")]
+            times.setdefault(channel, []).append(p[:, 0])
+            sizes.setdefault(channel, []).append(nxt - p[:, 1])
+    return {c: (np.concatenate(times[c]), np.concatenate(sizes[c])) for c in times}

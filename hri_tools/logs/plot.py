@@ -4,23 +4,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hri_tools.logs import mcap_read as mr
+from hri_tools.logs.info import topic_times
 from hri_tools.logs.reader import LogReader
 from hri_tools.plotting import save_png
 
 
 def plot_timeline(log: str | Path, png: str | Path) -> Path:
-    """Write a PNG of message log times per topic (from the message indexes)."""
+    """Write a PNG of message log times per topic (every channel of a topic on its row)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    with LogReader(log) as r, open(r.path, "rb") as f:
-        times = mr.read_message_indexes(f, r.index)
+    with LogReader(log) as r:
+        times = topic_times(r)
         t0 = r.start_ns
-        rows = [(name, [(t - t0) / 1e9 for t, _ in times.get(info.channel_id, [])])
-                for name, info in sorted(r.topics.items())]
+        rows = [(name, ((times[name][0] - t0) / 1e9).tolist()) for name in sorted(r.topics)]
         title = f"{r.path.name}: {r.message_count} messages, {r.duration_s:.2f} s"
     fig, ax = plt.subplots(figsize=(10, 0.45 * len(rows) + 1.5))
     for k, (_, ts) in enumerate(rows):

@@ -1,8 +1,14 @@
 """LogReader: open a log, list its topics, iterate and decode its messages.
 
-Depth frames with their interpolated joint states are in :mod:`frames`;
-ground-truth and calibration accessors are methods here that decode a whole
-(small) topic at once.
+Messages are read through the ``mcap`` library: its indexed reader when the
+summary is complete and consistent, a linear scan of the data section otherwise
+(:mod:`layout`, :mod:`linear`). All channels of a topic form one stream in
+log-time order. Depth frames with their interpolated joint states are in
+:mod:`frames`, joint-state blocks in :mod:`joint_block`; on indexed logs these two
+take the compiled chunk scan (:mod:`chunk_scan`), which a benchmark in the same run
+shows faster than the library (docs/benchmarks.md). Ground-truth and calibration
+accessors are methods here that decode a whole (small) topic at once. Every value
+decoded is checked by :mod:`validate`.
 """
 
 from __future__ import annotations
@@ -18,42 +24,50 @@ import numpy as np
 from hri_tools.logs import cdr_decode as dec
 from hri_tools.logs import mcap_read as mr
 from hri_tools.logs import schemas as sch
+from hri_tools.logs import validate as val
 from hri_tools.logs.cdr_decode import CdrError
-from hri_tools.logs.errors import LogError, LogFormatError, LogTopicError
+from hri_tools.logs.errors import LogError, LogFormatError, LogTopicError, LogValueError
 from hri_tools.logs.images import CameraModel, camera_model, image_array
 from hri_tools.logs.interpolate import JointTrajectory
+from hri_tools.logs.layout import (
+    LIBRARY_ERRORS,
+    RECOVER_HINT,
+    BoundedFile,
+    Layout,
+    read_layout,
+)
+from hri_tools.logs.topics import (
+    CHECKS,
+    DECODERS,
+    TopicInfo,
+    decode_checked,
+    normalize_type,
+    topic_table,
+)
+from hri_tools.logs.truth import PointCloud, PoseSeries, TruthTopics, pointcloud_arrays
+
+__all__ = ["CHECKS", "DECODERS", "ImageFrame", "LogReader", "PointCloud", "PoseSeries",
+           "TopicInfo", "decode_checked", "normalize_type", "pointcloud_arrays", "topic_table"]
 
 if TYPE_CHECKING:
     from hri_tools.logs.frames import DepthFrame
-
-DECODERS: dict[str, Any] = {
-    sch.IMAGE: dec.image,
-    sch.CAMERA_INFO: dec.camera_info,
-    sch.JOINT_STATE: dec.joint_state,
-    sch.TF_MESSAGE: dec.tf_message,
-    sch.POSE_STAMPED: dec.pose_stamped,
-    sch.POSE_ARRAY: dec.pose_array,
-    sch.POINT_CLOUD2: dec.point_cloud2,
-    sch.TARGET_OBSERVATION: dec.target_observation,
-}
+    from hri_tools.logs.linear import LinearIndex
 
 
-def normalize_type(name: str) -> str:
-    """``pkg/Type`` -> ``pkg/msg/Type`` (ROS 1 style names in foreign logs)."""
-    parts = name.split("/")
-    return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
+def library_error(exc: BaseException) -> str:
+    """One line for an error the mcap library (or a decompressor) raised."""
+    name = type(exc).__name__
+    if name == "CRCValidationError":
+        return f"chunk CRC mismatch (corrupt data): {exc}"
+    if name == "ZstdError":
+        return f"chunk cannot decompress (corrupt data): {exc}"
+    return f"{name}: {exc}"
 
 
-@dataclass(frozen=True)
-class TopicInfo:
-    """One topic (channel) of a log."""
+def _zstd_errors() -> tuple[type[BaseException], ...]:
+    import zstandard
 
-    topic: str
-    type: str
-    channel_id: int
-    count: int
-    message_encoding: str
-    schema_encoding: str
+    return (zstandard.ZstdError,)
 
 
 @dataclass(frozen=True)
@@ -67,64 +81,77 @@ class ImageFrame:
     array: np.ndarray
 
 
-@dataclass(frozen=True)
-class PoseSeries:
-    """Every PoseStamped of a topic: stamps (N,) ns, poses (N, 4, 4) in ``frame_id``."""
-
-    topic: str
-    frame_id: str
-    stamps_ns: np.ndarray
-    poses: np.ndarray
-
-
-@dataclass(frozen=True)
-class PointCloud:
-    """One PointCloud2: xyz (N, 3) float32 and the other float32 fields (N,)."""
-
-    stamp_ns: int
-    frame_id: str
-    points: np.ndarray
-    fields: dict[str, np.ndarray]
-
-
-class LogReader:
+class LogReader(TruthTopics):
     """A log opened for reading (context manager).
 
-    ``validate_crcs``: None (default) checks each chunk's CRC32 unless its zstd
-    frame carries a content checksum that decompression verifies anyway (hri
-    logs do); True always checks the CRC32; False trusts the data.
+    ``validate_crcs``: None (default) checks each chunk's CRC32, except on the
+    compiled path for a zstd frame carrying a content checksum that decompression
+    verifies anyway (hri logs do); True always checks the CRC32; False trusts the
+    data (the library path then checks nothing either).
 
+    ``index`` is the file's :class:`~hri_tools.logs.layout.Layout`; ``index.indexed``
+    says whether the summary is used (else the data section was scanned once).
+    ``compiled=False`` reads everything through the ``mcap`` library (the peer of
+    the compiled chunk scan in benchmarks/bench_logs.py).
     Every failure is a :class:`~hri_tools.logs.errors.LogError` naming the file
-    and topic. Time ranges are MCAP log times: ``start_ns`` inclusive,
-    ``end_ns`` exclusive.
+    and topic. Time ranges are MCAP log times: ``start_ns`` inclusive, ``end_ns``
+    exclusive.
     """
 
-    def __init__(self, path: str | Path, validate_crcs: bool | None = None) -> None:
+    def __init__(self, path: str | Path, *, validate_crcs: bool | None = None,
+                 compiled: bool = True) -> None:
         self.path = Path(path)
+        self._allow_compiled = compiled
         if not self.path.is_file():
             raise LogError(f"{self.path}: no such log file")
+        self.validate_crcs = validate_crcs
         self._f: BinaryIO = open(self.path, "rb")  # noqa: SIM115 - closed in close()
+        self.linear: LinearIndex | None = None
         try:
-            self.index = mr.read_index(self._f, self.path)
-            self._metadata = mr.read_metadata(self._f, self.index)
+            self.index: Layout = read_layout(self._f, self.path)
+            if self.index.indexed:
+                self._metadata = self._indexed_metadata()
+                st = self.index.statistics
+                assert st is not None
+                counts = dict(st.channel_message_counts)
+                channels, schemas = self.index.channels, self.index.schemas
+            else:
+                from hri_tools.logs.linear import scan_linear
+
+                self.linear = scan_linear(self.path, self.index.size, validate_crcs is not False)
+                self._metadata = self.linear.metadata
+                ids, n = np.unique(self.linear.channel, return_counts=True)
+                counts = {int(c): int(k) for c, k in zip(ids, n, strict=True)}
+                channels, schemas = self.linear.channels, self.linear.schemas
         except BaseException:
             self._f.close()
             raise
+        self._bounded = BoundedFile(self._f, self.index.size)
+        self._library = None
         self._decoder = mr.ChunkDecoder(self.path, validate_crcs)
-        counts = self.index.statistics.channel_message_counts if self.index.statistics else {}
-        self.topics: dict[str, TopicInfo] = {}
-        for ch in self.index.channels.values():
-            schema = self.index.schemas.get(ch.schema_id)
-            self.topics[ch.topic] = TopicInfo(
-                ch.topic, normalize_type(schema.name) if schema else "", ch.id,
-                int(counts.get(ch.id, 0)), ch.message_encoding,
-                schema.encoding if schema else "")
-        self._by_channel = {t.channel_id: t for t in self.topics.values()}
+        self._lz4_checked = False
+        self.topics: dict[str, TopicInfo] = topic_table(channels, schemas, counts)
+        self._by_channel = {c: t for t in self.topics.values() for c in t.channel_ids}
+
+    def _indexed_metadata(self) -> list:
+        """Metadata records found by the walk of the data section (:mod:`layout`)."""
+        from mcap.records import Metadata
+
+        from hri_tools.logs.layout import read_record
+
+        return [read_record(self._f, off, self.index.footer.summary_start, self.path, Metadata)
+                for off in self.index.metadata_offsets]
 
     @property
     def topics_by_id(self) -> dict[int, TopicInfo]:
-        """Topics by MCAP channel id."""
+        """Topics by MCAP channel id (every channel of a topic maps to it)."""
         return self._by_channel
+
+    @property
+    def compiled(self) -> bool:
+        """True when the compiled chunk scan reads this log's depth frames and joint
+        states (an indexed layout, and not opened with ``compiled=False``)."""
+        return self.index.indexed and self._allow_compiled
 
     def __enter__(self) -> LogReader:
         return self
@@ -151,25 +178,30 @@ class LogReader:
 
     @property
     def message_count(self) -> int:
-        """Messages in the log (from the summary statistics)."""
+        """Messages in the log."""
+        if self.linear is not None:
+            return len(self.linear.channel)
         st = self.index.statistics
-        return int(st.message_count) if st else sum(t.count for t in self.topics.values())
+        assert st is not None
+        return int(st.message_count)
 
     @property
     def start_ns(self) -> int:
-        """Log time of the first message (ns)."""
+        """Log time of the first message (ns; 0 for an empty log)."""
+        if self.linear is not None:
+            return int(self.linear.log_time.min()) if len(self.linear.log_time) else 0
         st = self.index.statistics
-        if st and st.message_count:
-            return int(st.message_start_time)
-        return min((c.message_start_time for c in self.index.chunk_indexes), default=0)
+        assert st is not None
+        return int(st.message_start_time) if st.message_count else 0
 
     @property
     def end_ns(self) -> int:
-        """Log time of the last message (ns)."""
+        """Log time of the last message (ns; 0 for an empty log)."""
+        if self.linear is not None:
+            return int(self.linear.log_time.max()) if len(self.linear.log_time) else 0
         st = self.index.statistics
-        if st and st.message_count:
-            return int(st.message_end_time)
-        return max((c.message_end_time for c in self.index.chunk_indexes), default=0)
+        assert st is not None
+        return int(st.message_end_time) if st.message_count else 0
 
     @property
     def duration_s(self) -> float:
@@ -195,42 +227,92 @@ class LogReader:
         if info is None:
             known = ", ".join(sorted(self.topics)) or "none"
             raise LogTopicError(f"{self.path}: no topic {name} (topics: {known})")
+        if info.conflict:
+            raise LogTopicError(f"{self.path}: topic {name}: {info.conflict}")
         if type_name is not None and info.type != type_name:
             raise LogTopicError(f"{self.path}: topic {name} is {info.type or 'schemaless'}, "
                                 f"expected {type_name}")
         if type_name is not None and info.message_encoding != sch.MESSAGE_ENCODING:
             raise LogTopicError(f"{self.path}: topic {name} has message encoding "
-                                f"{info.message_encoding!r}, expected cdr")
+                                f"{info.message_encoding!r}, expected cdr (convert the bag "
+                                "with `hri convert`)")
+        if type_name is not None and self.profile == "ros1":
+            raise LogTopicError(f"{self.path}: MCAP profile 'ros1' (ROS 1 messages), expected "
+                                "ros2 cdr (convert the bag with `hri convert`)")
         return info
 
     # -- messages --------------------------------------------------------------------
 
     def read_chunk(self, ci: mr.ChunkIndex) -> bytes | memoryview:
-        """The decoded records of one chunk of the index."""
+        """The decoded records of one chunk of the index (compiled path)."""
         return mr.read_chunk(self._f, ci, self._decoder)
 
     def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
-                 end_ns: int | None = None) -> Iterator[tuple[TopicInfo, mr.RawMessage]]:
-        """(topic, raw message) in log-time order; message data is a view (no copy)."""
-        channels = None
-        if topics is not None:
-            channels = [self.topic(t).channel_id for t in topics]
-        for m in mr.iter_messages(self._f, self.index, self._decoder, channels, start_ns,
-                                  end_ns):
-            info = self._by_channel.get(m.channel_id)
-            if info is None:
-                raise LogFormatError(f"{self.path}: message on unknown channel {m.channel_id}")
-            yield info, m
+                 end_ns: int | None = None) -> Iterator[tuple[TopicInfo, Any]]:
+        """(topic, message) in log-time order, every channel of a topic merged; a message
+        has ``channel_id``, ``log_time``, ``publish_time``, ``sequence`` and ``data``."""
+        from mcap.exceptions import McapError
 
-    def decode(self, info: TopicInfo, m: mr.RawMessage, **kwargs: Any) -> Any:
-        """Decode one message of ``info``'s type, errors naming the topic."""
-        fn = DECODERS.get(info.type)
-        if fn is None or info.message_encoding != sch.MESSAGE_ENCODING:
+        names = None if topics is None else [self.topic(t).topic for t in topics]
+        try:
+            if self.linear is not None:
+                from hri_tools.logs.linear import iter_linear
+
+                chans = None if names is None else \
+                    {c for t in names for c in self.topics[t].channel_ids}
+                it: Iterator[Any] = iter_linear(self.path, self.index.size, self.linear, chans,
+                                                start_ns, end_ns, self.validate_crcs is not False)
+            else:
+                self._check_lz4_chunks()
+                it = (m for _, _, m in self._reader().iter_messages(
+                    topics=names, starting_at=start_ns, ending_before=end_ns,
+                    log_time_order=True))
+            for m in it:
+                info = self._by_channel.get(m.channel_id)
+                if info is None:
+                    raise LogFormatError(f"{self.path}: message on unknown channel "
+                                         f"{m.channel_id}")
+                yield info, m
+        except LogError:
+            raise
+        except (McapError, *LIBRARY_ERRORS, *_zstd_errors()) as exc:
+            raise LogFormatError(f"{self.path}: cannot read messages: {library_error(exc)}; "
+                                 f"{RECOVER_HINT}") from None
+
+    def _check_lz4_chunks(self) -> None:
+        """Decompress each lz4 chunk once, bounded by its declared size, before the
+        library reads it: the library decompresses lz4 without a limit, and an lz4
+        frame can expand far past what its chunk declares (a decompression bomb)."""
+        if self._lz4_checked:
+            return
+        for ci in self.index.chunk_indexes:
+            if ci.compression == "lz4":
+                mr.read_chunk(self._f, ci, self._decoder)
+        self._lz4_checked = True
+
+    def _reader(self) -> Any:
+        """The library's indexed reader over this file (sizes bounded)."""
+        if self._library is None:
+            from mcap.reader import SeekingReader
+
+            self._f.seek(0)
+            self._library = SeekingReader(self._bounded,
+                                          validate_crcs=self.validate_crcs is not False,
+                                          record_size_limit=self.index.record_limit)
+        return self._library
+
+    def decode(self, info: TopicInfo, m: Any, **kwargs: Any) -> Any:
+        """Decode one message of ``info``'s type and check its values (:mod:`validate`),
+        errors naming the topic."""
+        if info.type not in DECODERS or info.message_encoding != sch.MESSAGE_ENCODING:
             raise LogTopicError(f"{self.path}: topic {info.topic}: cannot decode "
                                 f"{info.type or 'schemaless'} ({info.message_encoding})")
         try:
-            return fn(m.data, **kwargs)
-        except CdrError as exc:
+            return decode_checked(info.type, info.topic, m.data, **kwargs)
+        except val.BadValueError as exc:
+            raise LogValueError(self.path, info.topic, exc.field, exc.detail,
+                                m.log_time) from None
+        except (CdrError, ValueError) as exc:  # a decoder's own ValueError: same one line
             raise LogFormatError(f"{self.path}: topic {info.topic}: message at log time "
                                  f"{m.log_time} ns does not decode as {info.type}: {exc}"
                                  ) from None
@@ -270,15 +352,12 @@ class LogReader:
         """Every joint state of ``topic`` (stamps must not go backwards), or those
         logged in [start_ns, end_ns) (log time)."""
         from hri_tools.logs.interpolate import JointStream
+        from hri_tools.logs.joint_block import read_trajectory
 
-        info = self.topic(topic, sch.JOINT_STATE)
-        if info.message_encoding == sch.MESSAGE_ENCODING:
-            from hri_tools.logs.joint_block import block_trajectory
-
-            traj = block_trajectory((bytes(m.data) for _, m in
-                                     self.messages([topic], start_ns, end_ns)), topic)
-            if traj is not None:
-                return traj
+        self.topic(topic, sch.JOINT_STATE)
+        traj = read_trajectory(self, topic, start_ns, end_ns)
+        if traj is not None:
+            return traj
         stream = JointStream(topic)
         cache: dict = {}
         for _, msg in self._decoded_js(topic, cache, start_ns, end_ns):
@@ -309,87 +388,3 @@ class LogReader:
         from hri_tools.logs.frames import iter_depth_frames
 
         return iter_depth_frames(self, topic, **kwargs)
-
-    # -- ground truth and calibration ------------------------------------------------
-
-    def poses(self, topic: str = sch.GT_CAMERA_POSE_TOPIC) -> PoseSeries:
-        """Every PoseStamped of ``topic`` (e.g. the true T_bd on /ground_truth/camera_pose)."""
-        self.topic(topic, sch.POSE_STAMPED)
-        stamps, poses, frames = [], [], set()
-        for _, (stamp, frame_id, T) in self.decoded(topic):
-            stamps.append(stamp)
-            poses.append(T)
-            frames.add(frame_id)
-        if len(frames) > 1:
-            raise LogTopicError(f"{self.path}: topic {topic} mixes frames {sorted(frames)}")
-        return PoseSeries(topic, frames.pop() if frames else "", np.array(stamps, dtype=np.int64),
-                          np.array(poses).reshape(-1, 4, 4))
-
-    def pose_arrays(self, topic: str = sch.GT_OBSTACLES_TOPIC
-                    ) -> list[tuple[int, str, list[np.ndarray]]]:
-        """Every PoseArray of ``topic``: (stamp_ns, frame_id, poses)."""
-        self.topic(topic, sch.POSE_ARRAY)
-        return [msg for _, msg in self.decoded(topic)]
-
-    def labels(self, topic: str = sch.GT_LABELS_TOPIC, **kwargs: Any) -> Iterator[ImageFrame]:
-        """Ground-truth label images (uint16, aligned with the depth image)."""
-        return self.images(topic, **kwargs)
-
-    def target_observations(self, topic: str = sch.TARGET_TOPIC
-                            ) -> list[dec.TargetObservationMsg]:
-        """Every calibration target observation of ``topic``."""
-        self.topic(topic, sch.TARGET_OBSERVATION)
-        return [msg for _, msg in self.decoded(topic)]
-
-    def tf_static(self) -> dict[tuple[str, str], np.ndarray]:
-        """Static transforms: (parent, child) -> pose of child in parent (latest wins)."""
-        out: dict[tuple[str, str], np.ndarray] = {}
-        if sch.TF_STATIC_TOPIC not in self.topics:
-            return out
-        self.topic(sch.TF_STATIC_TOPIC, sch.TF_MESSAGE)
-        for _, transforms in self.decoded(sch.TF_STATIC_TOPIC):
-            for tr in transforms:
-                out[(tr.parent, tr.child)] = tr.T
-        return out
-
-    def tf(self, start_ns: int | None = None, end_ns: int | None = None
-           ) -> Iterator[list[dec.TransformMsg]]:
-        """TFMessages of ``/tf``."""
-        self.topic(sch.TF_TOPIC, sch.TF_MESSAGE)
-        for _, transforms in self.decoded(sch.TF_TOPIC, start_ns, end_ns):
-            yield transforms
-
-    def pointclouds(self, topic: str, start_ns: int | None = None, end_ns: int | None = None
-                    ) -> Iterator[PointCloud]:
-        """PointCloud2 messages with float32 fields, xyz as an (N, 3) view."""
-        self.topic(topic, sch.POINT_CLOUD2)
-        for _, msg in self.decoded(topic, start_ns, end_ns):
-            yield pointcloud_arrays(msg, topic)
-
-
-def pointcloud_arrays(msg: dec.PointCloud2Msg, topic: str) -> PointCloud:
-    """Views of the float32 fields of a PointCloud2 (other datatypes are refused)."""
-    n = msg.width * msg.height
-    step = msg.point_step
-    if msg.data.nbytes < n * step or msg.is_bigendian:
-        raise LogFormatError(f"{topic}: point cloud data does not match its fields")
-    cols: dict[str, np.ndarray] = {}
-    for name, offset, datatype, count in msg.fields:
-        if datatype != 7 or count != 1:
-            raise LogTopicError(f"{topic}: field {name!r} is not a float32 scalar")
-        cols[name] = (np.ndarray((n,), dtype="<f4", buffer=msg.data, offset=offset,
-                                 strides=(step,)) if n else np.zeros(0, "<f4"))
-    if not {"x", "y", "z"} <= cols.keys():
-        raise LogTopicError(f"{topic}: point cloud without x, y, z fields")
-    ox = next(f[1] for f in msg.fields if f[0] == "x")
-    contiguous = [next(f[1] for f in msg.fields if f[0] == k) for k in "xyz"] == \
-        [ox, ox + 4, ox + 8]
-    if n == 0:
-        points = np.zeros((0, 3), "<f4")
-    elif contiguous:
-        points = np.ndarray((n, 3), dtype="<f4", buffer=msg.data, offset=ox,
-                            strides=(step, 4))
-    else:
-        points = np.stack([cols["x"], cols["y"], cols["z"]], axis=1)
-    extra = {k: v for k, v in cols.items() if k not in ("x", "y", "z")}
-    return PointCloud(msg.stamp_ns, msg.frame_id, points, extra)

@@ -1,11 +1,12 @@
 """``hri doctor --recover``: rewrite a truncated or partly corrupt log into a valid one.
 
 Every message of every chunk that decompresses with a matching CRC is copied
-(bytes, times and sequence numbers unchanged) into a new, fully indexed file;
-chunks that are cut off or fail their CRC are dropped whole, since which of
-their messages are damaged cannot be told. Schemas and channels come from the
-records met in the data section and, when it is readable, from the summary.
-The output is written atomically (temp name, then rename).
+(bytes, times and sequence numbers unchanged) into a new, fully indexed file
+written by the official ``mcap.writer.Writer``; so are every attachment and
+metadata record. Chunks that are cut off or fail their CRC are dropped whole,
+since which of their messages are damaged cannot be told. Schemas and channels
+come from the records met in the data section and, when it is readable, from
+the summary. The output is written atomically (temp name, then rename).
 """
 
 from __future__ import annotations
@@ -16,13 +17,13 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mcap.records import Channel, Metadata, Schema
+from mcap.records import Attachment, Channel, Metadata, Schema
 
 from hri_tools import __version__
 from hri_tools.atomic import atomic_path
 from hri_tools.logs import mcap_read as mr
 from hri_tools.logs.errors import LogError, LogFormatError
-from hri_tools.logs.mcap_write import ChunkedMcapWriter
+from hri_tools.logs.layout import Layout, read_layout
 from hri_tools.logs.scan import ChunkEvent, ScanEnd, scan
 
 
@@ -38,6 +39,8 @@ class RecoverResult:
     chunks_ok: int
     chunks_bad: list[dict[str, Any]] = field(default_factory=list)
     orphans: int = 0  # messages whose channel record was never found
+    attachments: int = 0
+    metadata: int = 0
     end: str = ""
     source_complete: bool = False
     topics: dict[str, int] = field(default_factory=dict)
@@ -47,10 +50,10 @@ class RecoverResult:
         return asdict(self)
 
 
-def _summary(path: Path) -> mr.McapIndex | None:
+def _summary(path: Path) -> Layout | None:
     try:
         with open(path, "rb") as f:
-            return mr.read_index(f, path)
+            return read_layout(f, path)
     except LogError:
         return None
 
@@ -77,10 +80,11 @@ def recover(src: str | Path, out: str | Path,
     result = RecoverResult(str(src), str(out), 0, 0, False, 0)
     bad: list[ChunkEvent] = []
     end: ScanEnd | None = None
-    with atomic_path(out, suffix=".mcap.tmp") as tmp, open(tmp, "wb", buffering=0) as fh:
-        w = ChunkedMcapWriter(fh, profile=profile,
-                              library=f"{library} + hri {__version__} recover",
-                              background=False)
+    from mcap.writer import Writer
+
+    with atomic_path(out, suffix=".mcap.tmp") as tmp, open(tmp, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile=profile, library=f"{library} + hri {__version__} recover")
         schema_map: dict[int, int] = {}
         channel_map: dict[int, int] = {}
         topic_counts: dict[str, int] = {}
@@ -100,7 +104,7 @@ def recover(src: str | Path, out: str | Path,
                     schema_map[sc.id] = w.register_schema(sc.name, sc.encoding, sc.data)
                 sid = schema_map[sc.id]
             channel_map[cid] = w.register_channel(ch.topic, ch.message_encoding, sid,
-                                                  ch.metadata)
+                                                  dict(ch.metadata))
             return channel_map[cid]
 
         def copy(m: mr.RawMessage) -> None:
@@ -108,7 +112,8 @@ def recover(src: str | Path, out: str | Path,
             if new is None:
                 result.orphans += 1
                 return
-            w.add_message(new, m.log_time, m.publish_time, [m.data], m.data.nbytes, m.sequence)
+            w.add_message(new, log_time=m.log_time, data=bytes(m.data),
+                          publish_time=m.publish_time, sequence=m.sequence)
             topic = channels[m.channel_id].topic
             topic_counts[topic] = topic_counts.get(topic, 0) + 1
             result.saved += 1
@@ -119,7 +124,13 @@ def recover(src: str | Path, out: str | Path,
             elif isinstance(event, Channel):
                 channels.setdefault(event.id, event)
             elif isinstance(event, Metadata):
-                w.add_metadata(event.name, event.metadata)
+                w.add_metadata(event.name, dict(event.metadata))
+                result.metadata += 1
+            elif isinstance(event, Attachment):
+                w.add_attachment(create_time=event.create_time, log_time=event.log_time,
+                                 name=event.name, media_type=event.media_type,
+                                 data=event.data)
+                result.attachments += 1
             elif isinstance(event, ChunkEvent):
                 if event.ok:
                     result.chunks_ok += 1

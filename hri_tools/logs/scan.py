@@ -4,7 +4,9 @@ Used by ``hri doctor`` (checks) and ``--recover`` (rewrite). The scan never
 trusts the summary: it reads the data section in order, decodes every chunk
 (CRC checked), and reports each event as it goes, so memory stays at one chunk.
 It stops at the DataEnd record, at the end of the file, or at the first record
-whose header or length cannot be right.
+whose header or length cannot be right (a length past the end of the file is
+never read). Reading a damaged file is beyond the ``mcap`` library, so the
+records are walked here; each is parsed with the library's record classes.
 """
 
 from __future__ import annotations
@@ -15,10 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mcap.opcode import Opcode
-from mcap.records import Channel, Metadata, Schema
+from mcap.records import Attachment, Channel, Metadata, Schema
 
 from hri_tools.logs import mcap_read as mr
 from hri_tools.logs.errors import LogError, LogFormatError
+from hri_tools.logs.validate import MAX_CHUNK_BYTES
 
 _KNOWN_OPCODES = {int(o) for o in Opcode}
 _SUMMARY_OPCODES = {Opcode.CHUNK_INDEX, Opcode.STATISTICS, Opcode.SUMMARY_OFFSET,
@@ -52,7 +55,7 @@ class ScanEnd:
     lost_at_least: int = 0  # messages counted in a cut-off last chunk
 
 
-Event = Schema | Channel | Metadata | ChunkEvent | mr.RawMessage | ScanEnd
+Event = Schema | Channel | Metadata | Attachment | ChunkEvent | mr.RawMessage | ScanEnd
 
 
 def _partial_count(body: memoryview) -> int:
@@ -63,8 +66,15 @@ def _partial_count(body: memoryview) -> int:
             return 0
         import zstandard
 
-        data = body[40 + n:]
-        out = zstandard.ZstdDecompressor().decompressobj().decompress(bytes(data))
+        data = bytes(body[40 + n:])
+        dobj = zstandard.ZstdDecompressor().decompressobj()
+        parts, size = [], 0
+        for k in range(0, len(data), 1024):  # small steps: the output stays capped
+            parts.append(dobj.decompress(data[k:k + 1024]))
+            size += len(parts[-1])
+            if size > MAX_CHUNK_BYTES:
+                return 0
+        out = b"".join(parts)
     except Exception:
         return 0
     count, pos, view = 0, 0, memoryview(out)
@@ -131,7 +141,7 @@ def scan(path: str | Path, progress: Callable[[int, int], None] | None = None
             elif opcode == Opcode.MESSAGE_INDEX and last_bad is not None:
                 (n,) = struct.unpack_from("<I", body, 2)
                 last_bad.lost_messages = (last_bad.lost_messages or 0) + n // 16
-            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA):
+            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA, Opcode.ATTACHMENT):
                 try:
                     record = mr.parse_record(opcode, body, path)
                 except LogFormatError:

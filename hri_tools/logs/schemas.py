@@ -1,9 +1,12 @@
 """ROS 2 message definitions (``ros2msg`` schema texts) of every type a log holds.
 
 The texts are the ones rosbag2 writes (dependencies appended after ``=`` * 80
-separators, ``MSG: pkg/Type`` headers), generated once with
-``rosbags.typesys`` (ROS 2 Humble store) and frozen here, plus the project's own
-``hri_msgs/msg/TargetObservation``.
+separators, ``MSG: pkg/Type`` headers), generated with ``rosbags.typesys``
+(``generate_msgdef``) and kept here as text so that writing a log does not
+import rosbags (start-up time); ``tests/logs/test_logs_schemas.py`` checks that
+each equals what the ROS 2 Humble and Jazzy typestores generate. Plus the
+project's own ``hri_msgs/msg/TargetObservation`` (tested to parse and regenerate
+the same with rosbags).
 """
 
 from __future__ import annotations

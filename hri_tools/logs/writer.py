@@ -2,7 +2,8 @@
 
 While recording, the data goes to ``<path>.partial`` (see
 :func:`partial_path`); :meth:`LogWriter.close` writes the summary and renames it
-onto ``<path>``. A recording killed with SIGKILL leaves ``<path>.partial``
+onto ``<path>`` when the recording completed; an interrupted or failed one is
+finished but stays at ``<path>.partial``. A recording killed with SIGKILL leaves ``<path>.partial``
 holding every chunk completed before the kill: ``hri doctor <path>.partial
 --recover <out>`` rewrites it into a valid log.
 """
@@ -23,9 +24,20 @@ import numpy as np
 from hri_tools import __version__
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.logs import cdr_encode as cdr
+from hri_tools.logs import cdr_tf
 from hri_tools.logs import schemas as sch
+from hri_tools.logs.cdr_tf import EncodedSeries
 from hri_tools.logs.errors import LogWriteError, RecordingInterrupted
 from hri_tools.logs.mcap_write import ChunkedMcapWriter
+from hri_tools.logs.writer_checks import (
+    check_camera_info,
+    check_image,
+    check_joint_arrays,
+    check_string_map,
+    check_transform,
+    check_transforms,
+    pointcloud_columns,
+)
 
 PARTIAL_SUFFIX = ".partial"
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -37,20 +49,18 @@ def partial_path(path: str | Path) -> Path:
     return path.with_name(path.name + PARTIAL_SUFFIX)
 
 
-def _check_image(name: str, array: np.ndarray, dtype: type, ndim: int, channels: int) -> None:
-    a = np.asarray(array)
-    ok = a.dtype == np.dtype(dtype) and a.ndim == ndim and (ndim == 2 or a.shape[2] == channels)
-    if not ok:
-        want = "(H, W)" if ndim == 2 else f"(H, W, {channels})"
-        raise LogWriteError(f"{name}: expected a {np.dtype(dtype).name} array {want}, "
-                            f"got {a.dtype.name} {a.shape}")
+class _Encoded(cdr.CdrBuffer):
+    """A message already encoded (one contiguous buffer, encapsulation header included)."""
+
+    def __init__(self, data: np.ndarray | bytearray) -> None:
+        view = memoryview(data)
+        self.parts = [view]
+        self.pos = view.nbytes - 4
 
 
-def _check_transform(name: str, T: np.ndarray) -> np.ndarray:
-    T = np.asarray(T, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise LogWriteError(f"{name}: expected a finite 4x4 homogeneous transform, got {T.shape}")
-    return T
+def _encoded_tf(stamps: Sequence[int], transforms: Sequence[tuple[str, str, np.ndarray]]
+                ) -> _Encoded:
+    return _Encoded(cdr_tf.tf_message(stamps, transforms))
 
 
 class LogWriter:
@@ -58,9 +68,10 @@ class LogWriter:
 
     ``metadata`` becomes the ``hri`` metadata record (``format_version`` and
     ``hri_version`` are filled in), written at once so that it survives a crash.
-    With ``handle_signals=True`` (main thread only) SIGINT and SIGTERM finish and
-    rename the file, then raise :class:`RecordingInterrupted` in the recording
-    loop (after the write in progress, if any). Timestamps are integer ns;
+    With ``handle_signals=True`` (main thread only) SIGINT and SIGTERM finish the
+    file (kept at :attr:`partial`, never renamed onto ``path``), then raise
+    :class:`RecordingInterrupted` in the recording loop (after the write in progress,
+    if any). Timestamps are integer ns;
     ``log_time_ns`` (time of receipt) defaults to the header stamp.
     """
 
@@ -79,7 +90,7 @@ class LogWriter:
         self._sequence: dict[int, int] = {}
         self._names_cache: dict[tuple[str, ...], bytes] = {}
         meta = {"format_version": sch.FORMAT_VERSION, "hri_version": __version__}
-        meta.update(self._check_map(sch.METADATA_NAME, metadata or {}))
+        meta.update(check_string_map(sch.METADATA_NAME, metadata or {}))
         if handle_signals and threading.current_thread() is not threading.main_thread():
             raise LogWriteError("handle_signals=True needs the main thread")
         self.partial.parent.mkdir(parents=True, exist_ok=True)
@@ -119,8 +130,9 @@ class LogWriter:
         """Finish the file and rename it onto ``path``; returns the file written.
 
         ``status`` (complete|interrupted|failed) goes in the ``hri_recording``
-        metadata record. A ``failed`` recording is finished but left at
-        :attr:`partial`, so a broken run never takes the final name.
+        metadata record. An ``interrupted`` or ``failed`` recording is finished (a
+        valid MCAP) but left at :attr:`partial`, so a run that did not end never
+        takes the final name (nor replaces an older file there).
         """
         if self._closed:
             return self.path if self.path.exists() else self.partial
@@ -133,7 +145,7 @@ class LogWriter:
                 self._mcap.finish()
             finally:
                 self._file.close()
-            if status == "failed":
+            if status != "complete":
                 return self.partial
             os.replace(self.partial, self.path)
             return self.path
@@ -172,16 +184,6 @@ class LogWriter:
         raise RecordingInterrupted(int(signum), str(path))
 
     # -- plumbing --------------------------------------------------------------------
-
-    @staticmethod
-    def _check_map(name: str, data: Mapping[str, str]) -> dict[str, str]:
-        out = {}
-        for k, v in data.items():
-            if not isinstance(k, str) or not isinstance(v, str):
-                raise LogWriteError(f"metadata {name!r}: keys and values must be str, "
-                                    f"got {k!r}: {type(v).__name__}")
-            out[k] = v
-        return out
 
     def _channel(self, topic: str, type_name: str) -> int:
         known = self._topics.get(topic)
@@ -226,14 +228,14 @@ class LogWriter:
                     frame_id: str = sch.DEPTH_FRAME, topic: str = sch.DEPTH_TOPIC,
                     log_time_ns: int | None = None) -> None:
         """A depth image: uint16 (H, W) millimetres, 0 = no reading (``16UC1``)."""
-        _check_image(f"{topic}: depth_mm", depth_mm, np.uint16, 2, 1)
+        check_image(f"{topic}: depth_mm", depth_mm, np.uint16, 2, 1)
         self._write(topic, sch.IMAGE, stamp_ns, log_time_ns, cdr.image, stamp_ns, frame_id,
                     depth_mm, "16UC1")
 
     def write_rgb(self, stamp_ns: int, rgb: np.ndarray, frame_id: str = sch.RGB_FRAME,
                   topic: str = sch.RGB_TOPIC, log_time_ns: int | None = None) -> None:
         """A colour image: uint8 (H, W, 3), ``rgb8``."""
-        _check_image(f"{topic}: rgb", rgb, np.uint8, 3, 3)
+        check_image(f"{topic}: rgb", rgb, np.uint8, 3, 3)
         self._write(topic, sch.IMAGE, stamp_ns, log_time_ns, cdr.image, stamp_ns, frame_id,
                     rgb, "rgb8")
 
@@ -241,7 +243,7 @@ class LogWriter:
                      topic: str = sch.GT_LABELS_TOPIC, log_time_ns: int | None = None) -> None:
         """A ground-truth label image: uint16 (H, W), ``16UC1`` (0 background,
         1..L robot link index + 1, 1000 + k obstacle k)."""
-        _check_image(f"{topic}: labels", labels, np.uint16, 2, 1)
+        check_image(f"{topic}: labels", labels, np.uint16, 2, 1)
         self._write(topic, sch.IMAGE, stamp_ns, log_time_ns, cdr.image, stamp_ns, frame_id,
                     labels, "16UC1")
 
@@ -253,7 +255,7 @@ class LogWriter:
         if spec is None:
             raise LogWriteError(f"{topic}: unknown image encoding {encoding!r}")
         dtype, channels = np.dtype(spec[0]), spec[1]
-        _check_image(f"{topic}: {encoding}", np.asarray(array), dtype.type,
+        check_image(f"{topic}: {encoding}", np.asarray(array), dtype.type,
                      2 if channels == 1 else 3, channels)
         self._write(topic, sch.IMAGE, stamp_ns, log_time_ns, cdr.image, stamp_ns, frame_id,
                     array, encoding)
@@ -272,6 +274,8 @@ class LogWriter:
         d = np.zeros(5) if distortion is None else np.asarray(distortion, dtype=float).ravel()
         if P.shape != (3, 4):
             raise LogWriteError(f"{topic}: P must be 3x4, got {P.shape}")
+        check_camera_info(topic, width=int(camera.width), height=int(camera.height), K=K,
+                          d=d, P=P)
         self._write(topic, sch.CAMERA_INFO, stamp_ns, log_time_ns, cdr.camera_info, stamp_ns,
                     frame_id, int(camera.width), int(camera.height), K, P, d,
                     str(distortion_model))
@@ -296,6 +300,7 @@ class LogWriter:
             if not all(isinstance(x, str) for x in key):
                 raise LogWriteError(f"{topic}: joint names must be str")
             names_cdr = self._names_cache[key] = cdr.names(key)
+        check_joint_arrays(topic, key, arrays)
         self._write(topic, sch.JOINT_STATE, stamp_ns, log_time_ns, cdr.joint_state, stamp_ns,
                     names_cdr, *arrays)
 
@@ -305,26 +310,46 @@ class LogWriter:
         """A ``TFMessage`` on ``/tf`` (or ``/tf_static``): (parent, child, T), T the pose of
         child in parent; ``stamps_ns`` gives each transform its own stamp."""
         topic = topic or (sch.TF_STATIC_TOPIC if static else sch.TF_TOPIC)
-        checked = [(str(p), str(c), _check_transform(f"{topic}: {p}->{c}", T))
-                   for p, c, T in transforms]
+        checked = check_transforms(topic, transforms)
         stamps = [int(stamp_ns)] * len(checked) if stamps_ns is None else \
             [int(t) for t in stamps_ns]
         if len(stamps) != len(checked):
             raise LogWriteError(f"{topic}: {len(stamps)} stamps for {len(checked)} transforms")
-        self._write(topic, sch.TF_MESSAGE, stamp_ns, log_time_ns, cdr.tf_message, stamps,
+        self._write(topic, sch.TF_MESSAGE, stamp_ns, log_time_ns, _encoded_tf, stamps,
                     checked)
+
+    def encode_tf_series(self, stamps_ns: Sequence[int] | np.ndarray,
+                         frames: Sequence[tuple[str, str]], transforms: np.ndarray, *,
+                         static: bool = False, log_times_ns: Sequence[int] | None = None,
+                         topic: str | None = None) -> EncodedSeries:
+        """M ``TFMessage`` s of the same (parent, child) ``frames``, encoded in one pass
+        (same bytes as :meth:`write_tf`, without its per-transform cost); write them with
+        :meth:`write_encoded`. ``transforms``: (M, n, 4, 4) pose of each child in its
+        parent, or (M, n, 7) ROS poses (x, y, z, qx, qy, qz, qw) copied as they are;
+        message m and its transforms are stamped ``stamps_ns[m]``."""
+        topic = topic or (sch.TF_STATIC_TOPIC if static else sch.TF_TOPIC)
+        return cdr_tf.encode_tf_series(stamps_ns, frames, transforms, topic=topic,
+                                       log_times_ns=log_times_ns)
+
+    def write_encoded(self, series: EncodedSeries, index: int | slice = slice(None)) -> None:
+        """Write message ``index`` (or a slice, default all) of ``series``."""
+        picked = range(len(series.rows))[index]
+        for k in ([picked] if isinstance(picked, int) else picked):
+            self._write(series.topic, series.type_name, series.stamps_ns[k],
+                        series.log_times_ns[k], _Encoded, series.rows[k])
 
     def write_pose(self, topic: str, stamp_ns: int, frame_id: str, T: np.ndarray,
                    log_time_ns: int | None = None) -> None:
-        """A ``PoseStamped``: pose T (4x4) of a frame in ``frame_id``."""
-        T = _check_transform(f"{topic}: T", T)
+        """A ``PoseStamped``: pose T (4x4, or a (7,) ROS pose copied as it is) of a frame in
+        ``frame_id``; refused as the readers refuse it (:func:`check_transform`)."""
+        T = check_transform(f"{topic}: pose", T)
         self._write(topic, sch.POSE_STAMPED, stamp_ns, log_time_ns, cdr.pose_stamped, stamp_ns,
                     frame_id, T)
 
     def write_pose_array(self, topic: str, stamp_ns: int, frame_id: str,
                          poses: Sequence[np.ndarray], log_time_ns: int | None = None) -> None:
         """A ``PoseArray`` (e.g. obstacle poses in ``base_link``, in metadata order)."""
-        checked = [_check_transform(f"{topic}: pose {i}", T) for i, T in enumerate(poses)]
+        checked = [check_transform(f"{topic}: pose {i}", T) for i, T in enumerate(poses)]
         self._write(topic, sch.POSE_ARRAY, stamp_ns, log_time_ns, cdr.pose_array, stamp_ns,
                     frame_id, checked)
 
@@ -351,21 +376,7 @@ class LogWriter:
                          log_time_ns: int | None = None,
                          fields: Mapping[str, np.ndarray] | None = None) -> None:
         """A ``PointCloud2`` (height 1): float32 x, y, z, then each extra field (N,) float32."""
-        P = np.asarray(points)
-        if P.ndim != 2 or P.shape[1] != 3 or P.dtype.kind != "f":
-            raise LogWriteError(f"{topic}: points must be a float (N, 3) array, "
-                                f"got {P.dtype.name} {P.shape}")
-        names = ["x", "y", "z"]
-        columns = [P]
-        for name, values in (fields or {}).items():
-            col = np.asarray(values)
-            if col.shape != (P.shape[0],):
-                raise LogWriteError(f"{topic}: field {name!r} has shape {col.shape}, "
-                                    f"expected ({P.shape[0]},)")
-            names.append(str(name))
-            columns.append(col.reshape(-1, 1))
-        data = np.ascontiguousarray(np.hstack(columns), dtype="<f4") if len(columns) > 1 \
-            else np.ascontiguousarray(P, dtype="<f4")
+        names, data = pointcloud_columns(topic, points, fields)
         is_dense = bool(np.all(np.isfinite(data)))
         self._write(topic, sch.POINT_CLOUD2, stamp_ns, log_time_ns, cdr.point_cloud2, stamp_ns,
                     frame_id, names, data, is_dense)
@@ -376,7 +387,7 @@ class LogWriter:
             raise LogWriteError(f"{self.path}: writer is closed")
         self._busy = True
         try:
-            self._mcap.add_metadata(str(name), self._check_map(name, data))
+            self._mcap.add_metadata(str(name), check_string_map(name, data))
         finally:
             self._busy = False
         if self._pending_signal is not None:

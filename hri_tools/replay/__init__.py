@@ -1,29 +1,29 @@
 """Replay: the offline closed loop over logged scenes, closed-loop recording,
-metrics, figures, replay.mcap, and many logs at once."""
+metrics, figures, replay.mcap, and many logs at once.
 
-from hri_tools.replay.batch import BatchError, run_batch
-from hri_tools.replay.closed_loop import record_closed_loop
-from hri_tools.replay.loop import ClosedLoop
-from hri_tools.replay.metrics import local_minima, replay_metrics
-from hri_tools.replay.perception import FrameCloud, Perception, voxel_downsample
-from hri_tools.replay.report import ReplayJob, run_job, run_many
-from hri_tools.replay.run import ReplayError, ReplayOptions, ReplayRun, replay_log
+The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`).
+"""
 
-__all__ = [
-    "BatchError",
-    "ClosedLoop",
-    "FrameCloud",
-    "Perception",
-    "ReplayError",
-    "ReplayJob",
-    "ReplayOptions",
-    "ReplayRun",
-    "local_minima",
-    "record_closed_loop",
-    "replay_log",
-    "replay_metrics",
-    "run_batch",
-    "run_job",
-    "run_many",
-    "voxel_downsample",
-]
+from hri_tools import lazy_exports
+
+_EXPORTS = {
+    "BatchError": "batch",
+    "run_batch": "batch",
+    "record_closed_loop": "closed_loop",
+    "ClosedLoop": "loop",
+    "local_minima": "metrics",
+    "replay_metrics": "metrics",
+    "FrameCloud": "perception",
+    "Perception": "perception",
+    "voxel_downsample": "perception",
+    "ReplayJob": "report",
+    "run_job": "report",
+    "run_many": "report",
+    "ReplayError": "run",
+    "ReplayOptions": "run",
+    "ReplayRun": "run",
+    "replay_log": "run",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

@@ -3,17 +3,21 @@
 The work function must be a module-level callable (picklable) taking one item
 and returning a picklable result. Results come back in the order of the items,
 whatever order the workers finish in, so a batch gives the same output serially,
-with ``jobs > 1``, or on Dask.
+with ``jobs > 1``, or on Dask. An error raised on purpose in a worker (an
+:class:`~hri_tools.errors.HriError`) comes back as the same one-line error with
+the same exit code, never as the worker's traceback.
 """
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
-from hri_tools.errors import InputError
+from hri_tools.errors import CheckFailedError, HriError, InputError
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -21,6 +25,48 @@ R = TypeVar("R")
 
 class BatchError(InputError):
     """A batch option is invalid (jobs, Dask address)."""
+
+
+class WorkerInputError(InputError):
+    """A worker refused its input (exit 2); the message is the worker's one line."""
+
+
+class WorkerCheckFailed(CheckFailedError):  # noqa: N818 - a CheckFailedError, exit 1
+    """A worker's check failed (exit 1)."""
+
+
+class WorkerError(HriError):
+    """A worker failed on purpose otherwise, or ran out of memory or files (exit 1)."""
+
+
+@dataclass(frozen=True)
+class _Failure:
+    """What a worker sends back instead of raising: plain strings always pickle."""
+
+    kind: str
+    message: str
+
+
+def _guarded(fn: Callable[[Any], Any], item: Any) -> Any:
+    """``fn(item)``, with an error raised on purpose turned into a :class:`_Failure`."""
+    try:
+        return fn(item)
+    except InputError as exc:
+        return _Failure("input", str(exc))
+    except CheckFailedError as exc:
+        return _Failure("check", str(exc))
+    except HriError as exc:
+        return _Failure("error", str(exc))
+    except (OSError, MemoryError) as exc:
+        return _Failure("error", f"{type(exc).__name__}: {exc}")
+
+
+def _unwrap(result: Any) -> Any:
+    if isinstance(result, _Failure):
+        cls = {"input": WorkerInputError, "check": WorkerCheckFailed}.get(result.kind,
+                                                                          WorkerError)
+        raise cls(result.message)
+    return result
 
 
 def run_batch(fn: Callable[[T], R], items: Sequence[T], *, jobs: int = 1,
@@ -44,12 +90,18 @@ def run_batch(fn: Callable[[T], R], items: Sequence[T], *, jobs: int = 1,
         return out
     results: list[Any] = [None] * total
     ctx = multiprocessing.get_context("spawn")  # pybullet and numba prefer fresh processes
+    work = functools.partial(_guarded, fn)
     with ProcessPoolExecutor(max_workers=min(jobs, total), mp_context=ctx) as pool:
-        futures = {pool.submit(fn, item): k for k, item in enumerate(items)}
-        for done, fut in enumerate(as_completed(futures), 1):
-            results[futures[fut]] = fut.result()
-            if progress:
-                progress(done, total)
+        futures = {pool.submit(work, item): k for k, item in enumerate(items)}
+        try:
+            for done, fut in enumerate(as_completed(futures), 1):
+                results[futures[fut]] = _unwrap(fut.result())
+                if progress:
+                    progress(done, total)
+        except BaseException:
+            for fut in futures:  # the first error stops the batch
+                fut.cancel()
+            raise
     return results
 
 
@@ -64,10 +116,10 @@ def _run_dask(fn: Callable[[T], R], items: Sequence[T], address: str,
     except (OSError, TimeoutError) as exc:
         raise BatchError(f"--dask {address}: cannot connect: {exc}") from None
     try:
-        futures = client.map(fn, list(items), pure=False)
+        futures = client.map(functools.partial(_guarded, fn), list(items), pure=False)
         results: list[Any] = []
         for done, fut in enumerate(futures, 1):  # in item order; all run concurrently
-            results.append(client.gather(fut))
+            results.append(_unwrap(client.gather(fut)))
             if progress:
                 progress(done, len(items))
         return results

@@ -8,7 +8,7 @@ sequence through the same kernels (:func:`fused.sense
 :func:`~hri_tools.control.tasks.obstacle_switch.switch_mode`, the reference's
 :func:`~hri_tools.control.tasks.setpoint_kernel.setpoint_kernel`,
 :func:`fused.act <hri_tools.control.fused.act>`) followed by the plant's
-closed-form step (:func:`~hri_tools.sim.plant_kernels._step_chain`), so the
+closed-form step (:func:`~hri_tools.sim.plant.step_chain`), so the
 cycles are the Python loop's to the bit (tested).
 
 Any cycle with an event stops the compiled loop before it changes any state, and
@@ -24,15 +24,15 @@ from numba import njit
 from numpy.typing import NDArray
 
 from hri_tools.control import fused
+from hri_tools.control.controller import TaskMode
 from hri_tools.control.record import F_D_EE, F_P, F_U
 from hri_tools.control.status import Status
-from hri_tools.control.tasks.base import REF_WAYPOINTS
+from hri_tools.control.tasks.base import REF_WAYPOINTS, CompiledReference
 from hri_tools.control.tasks.obstacle_switch import switch_mode
 from hri_tools.control.tasks.setpoint_kernel import setpoint_kernel
 from hri_tools.replay.loop import ClosedLoop
 from hri_tools.sim.errors import CommandError
-from hri_tools.sim.plant import Plant
-from hri_tools.sim.plant_kernels import _step_chain
+from hri_tools.sim.plant import ClosedFormStep, Plant, step_chain
 
 Array = NDArray[np.float64]
 
@@ -42,68 +42,78 @@ _REGULATING = int(Status.REGULATING)
 
 
 @njit(cache=True)
-def run_cycles(n, P, q, qd, steps0, idx,
-               off, J6, f_r_raw, fixed, axes, prismatic, tip_anchor, tip_offset,
-               seg_anchors, seg_offsets, eta_lim, seg_active, terms, params,
-               m, f_r_prev, w_prev, first, K_p, K_o, limits,
-               kind, values, points, index, done, q_d, tracking, switching, regulating, rho,
-               hysteresis, tau, lower, upper, vmax, dt, alpha, kinematic, rows, qs):
-    """Up to ``n`` cycles (module doc) from the plant state (q, qd) at step
-    ``steps0``, in place on (q, qd) and the controller's state arrays; cycle k's
+def run_cycles(n: int, P: Array, cloud_t: float, q: Array, qd: Array, steps0: int,
+               idx: NDArray[np.int64], c: fused.CycleConstants, s: fused.CycleState,
+               ref: CompiledReference, mode: TaskMode, plant: ClosedFormStep, rows: Array,
+               qs: Array) -> tuple[int, float, float, bool]:
+    """Up to ``n`` cycles (module doc) on the held obstacle points ``P`` (N, 3,
+    base frame, m) of the frame stamped ``cloud_t`` (s), from the plant state (q,
+    qd: all joints, rad and rad/s) at plant step ``steps0``; ``idx``: the chain's
+    joints in q. In place on (q, qd) and the controller's state ``s``; cycle k's
     record into ``rows[k]`` and its configuration (before the command) into
-    ``qs[k]``. Returns (cycles run, τ after them, τ of the last setpoint, whether
-    a command was not finite)."""
+    ``qs[k]``. ``c``, ``s``, ``ref``, ``mode``: the controller's
+    :class:`~hri_tools.control.controller.CycleKernel`; ``plant``: the plant's
+    closed-form step. Returns (cycles run, τ after them (s), τ of the last setpoint
+    (s), whether a command was not finite)."""
     nc = idx.shape[0]
     nq = q.shape[0]
+    dt = plant.dt
+    off = c.off
     th = np.empty(nc)
     p_d = np.empty(3)
     pd_dot = np.empty(3)
     w_d = np.zeros(3)
     keep_f = np.empty(3)
-    keep_w = np.empty(w_prev.shape[0])
-    keep_first = np.empty(2, dtype=np.bool_)
+    keep_rates = np.empty((2, 3))
+    keep_w = np.empty(s.w_prev.shape[0])
+    keep_first = np.empty(3, dtype=np.bool_)
     u_cmd = np.empty(nq)
     cut = np.empty(nq, dtype=np.bool_)
     hit = np.empty(nq, dtype=np.bool_)
-    waypoint = index if kind == REF_WAYPOINTS else -1
+    waypoint = ref.index if ref.kind == REF_WAYPOINTS else -1
+    regulating = mode.regulating
+    tau = mode.tau
     last_tau = tau
     for k in range(n):
         for i in range(nc):
             th[i] = q[idx[i]]
         row = rows[k]
-        outcome, status, _ = fused.sense(th, P, row, off, J6, f_r_raw, fixed, axes, prismatic,
-                                         tip_anchor, tip_offset, seg_anchors, seg_offsets,
-                                         eta_lim, seg_active, terms, params)
+        outcome, status, _ = fused.sense(th, P, row, c, s)
         if outcome != _SENSE_OK:
             return k, tau, last_tau, False
-        if switching and switch_mode(regulating, row[off[F_D_EE]], rho,
-                                     hysteresis) != regulating:
+        if mode.switching and switch_mode(regulating, row[off[F_D_EE]], mode.rho,
+                                          mode.hysteresis) != regulating:
             return k, tau, last_tau, False
-        if not setpoint_kernel(kind, values, points, index, done, tau,
+        t = (steps0 + k) * dt
+        if not setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, tau, t,
                                row[off[F_P]:off[F_P] + 3], p_d, pd_dot):
             return k, tau, last_tau, False
         if regulating:
             status |= _REGULATING
             pd_dot[:] = 0.0
-        keep_f[:] = f_r_prev
-        keep_w[:] = w_prev
-        keep_first[:] = first
-        t = (steps0 + k) * dt
-        outcome, status, _ = fused.act(row, off, J6, m, p_d, pd_dot, q_d, w_d, f_r_raw,
-                                       f_r_prev, w_prev, first, terms, params, K_p, K_o,
-                                       limits, t, dt, tau, regulating, waypoint, status)
+        # what act changes, kept to undo a cycle left to Python
+        keep_f[:] = s.f_prev
+        keep_rates[:] = s.rates
+        keep_stamp = s.stamp[0]
+        keep_w[:] = s.w_prev
+        keep_first[:] = s.first
+        outcome, status, _ = fused.act(row, c, s, p_d, pd_dot, ref.q_d, w_d, t, dt, cloud_t,
+                                       tau, regulating, waypoint, status)
         if outcome != _ACT_OK:
-            f_r_prev[:] = keep_f
-            w_prev[:] = keep_w
-            first[:] = keep_first
+            s.f_prev[:] = keep_f
+            s.rates[:] = keep_rates
+            s.stamp[0] = keep_stamp
+            s.w_prev[:] = keep_w
+            s.first[:] = keep_first
             return k, tau, last_tau, False
         last_tau = tau
-        if tracking and not regulating:
+        if mode.tracking and not regulating:
             tau += dt
         for i in range(nq):
             qs[k, i] = q[i]
-        _, finite, _ = _step_chain(row[off[F_U]:off[F_U] + nc], idx, q, qd, lower, upper, vmax,
-                                   dt, alpha, kinematic, u_cmd, cut, hit)
+        _, finite, _ = step_chain(row[off[F_U]:off[F_U] + nc], idx, q, qd, plant.lower,
+                                  plant.upper, plant.vmax, dt, plant.alpha, plant.kinematic,
+                                  u_cmd, cut, hit)
         if not finite:
             return k + 1, tau, last_tau, True
     return n, tau, last_tau, False
@@ -129,13 +139,10 @@ class CompiledCycles:
         q, qd = self.plant.state()
         rows = np.empty((n, ctl.layout.size))
         qs = np.empty((n, q.shape[0]))
-        ref, s = kernel.reference, self.step
         done, tau, last_tau, bad = run_cycles(
-            n, P, q, qd, self.plant.steps, self.idx, *kernel.sense, *kernel.act, ref.kind,
-            ref.values, ref.points, ref.index, ref.done,
-            kernel.q_d, kernel.tracking, kernel.switching, kernel.regulating, kernel.rho,
-            kernel.hysteresis, kernel.tau, s.lower, s.upper, s.vmax, s.dt, s.alpha,
-            s.kinematic, rows, qs)
+            n, P, ctl.check_cloud_t(self.plant.t, self.loop.cloud_t), q, qd, self.plant.steps,
+            self.idx, kernel.constants, kernel.state,
+            kernel.reference, kernel.mode, self.step, rows, qs)
         if done:
             self.loop.records.extend(rows[:done])
             ctl.after_kernel(tau, last_tau)

@@ -1,19 +1,36 @@
 """The replay's figure set (PNG): end-effector position and reference, errors,
 distances to obstacles (cloud and ground truth), Cartesian and joint control.
-One or two runs (with / without avoidance, or two methods) share each figure."""
+One or two runs (with / without avoidance, or two methods) share each figure.
+
+The figures have fixed margins (:data:`MARGINS`) instead of matplotlib's tight
+layout, which draws each figure a second time to measure it (half the figures'
+cost in ``hri replay``)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hri_tools.plotting import save_png
 from hri_tools.replay.run import ReplayRun
 
+if TYPE_CHECKING:  # matplotlib loads only when a figure is drawn
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
-def _switch_marks(ax, run: ReplayRun) -> None:
+#: Subplot margins (figure fractions) that fit the labels, titles and legends below.
+MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.09, "top": 0.92, "hspace": 0.12}
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.subplots_adjust(**MARGINS)
+    return save_png(fig, path, tight=False)
+
+
+def _switch_marks(ax: Axes, run: ReplayRun) -> None:
     for s in run.switches:
         ax.axvline(float(s["t"]), color="0.6", lw=0.6, ls="--" if s["regulating"] else ":")
 
@@ -39,7 +56,7 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     axes[0].legend(fontsize=7, ncol=2)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("End-effector position and reference")
-    paths.append(save_png(fig, out / "ee_position.png"))
+    paths.append(_save(fig, out / "ee_position.png"))
     # 2. errors
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for r, ls in zip(runs, styles, strict=False):
@@ -52,7 +69,7 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     axes[1].set_xlabel("t (s)")
     axes[0].legend(fontsize=8)
     fig.suptitle("Position and orientation errors (dashed: switch to regulation)")
-    paths.append(save_png(fig, out / "errors.png"))
+    paths.append(_save(fig, out / "errors.png"))
     # 3. distances
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for r, ls in zip(runs, styles, strict=False):
@@ -73,7 +90,7 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     ax.set_ylabel("distance (m)")
     ax.legend(fontsize=7)
     ax.set_title("Minimum distance robot-obstacle")
-    paths.append(save_png(fig, out / "distances.png"))
+    paths.append(_save(fig, out / "distances.png"))
     # 4. control signals
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for r, ls in zip(runs, styles, strict=False):
@@ -90,5 +107,5 @@ def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
     axes[0].legend(fontsize=7, ncol=2)
     axes[1].legend(fontsize=6, ncol=8)
     fig.suptitle("Cartesian control (3.51) and joint control (3.28)")
-    paths.append(save_png(fig, out / "control.png"))
+    paths.append(_save(fig, out / "control.png"))
     return paths

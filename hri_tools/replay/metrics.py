@@ -1,5 +1,18 @@
 """Metrics of a replay: distances (cloud and ground truth), errors, regulation
-time, switches, status counts, joint-limit margins, local-minimum episodes."""
+time, switches, status counts, joint-limit margins, local-minimum episodes.
+
+A local minimum (§4.4) is a stall short of the reference with the obstacle
+between: at a balance point the attraction cancels the EE field, K_p e_p = −f_r,
+and ‖f_r‖ ≤ v_max, so a balance point is never more than v_max/K_p from the
+reference (7 mm with the defaults). The stall error (:func:`stall_error`) is
+therefore taken from the run's configuration: the waypoints' tolerance (a stall
+within it counts as reached), capped at STALL_FRACTION = 3/4 of v_max/K_p so that
+the top quarter of the field's range stays detectable for any K_p. What it can
+detect: balance points with ‖f_r‖ ≥ K_p · stall error; with the defaults (5 mm,
+K_p = 50 /s, v_max = 0.35 m/s) ‖f_r‖ ≥ 0.25 m/s, i.e. an obstacle within
+0.27 m of the end effector (v_mag, eq. (3.48), with ρ = 0.6 m, b = 9). A balance
+with the obstacle farther is too close to the reference to tell from tracking.
+"""
 
 from __future__ import annotations
 
@@ -20,7 +33,18 @@ SERIES_HZ = 20.0
 DONE_TOL = 0.01  # m: "regulation error < 1 cm", "circle tracked"
 STALL_SPEED = 0.005  # m/s: the end effector counts as stalled below this speed
 STALL_TIME = 0.5  # s: ... for at least this long
-STALL_ERROR = 0.02  # m: ... while this far from its reference
+WAYPOINT_TOL = 0.005  # m: the waypoints' default tolerance (replay.tasks)
+STALL_FRACTION = 0.75  # of v_max / K_p, the largest balance error (module doc)
+
+
+def stall_error(*, k_p: float, v_max: float, tolerance: float = WAYPOINT_TOL) -> float:
+    """The distance (m) from its reference beyond which a stalled end effector is at
+    a local minimum: min(``tolerance`` (m), STALL_FRACTION · ``v_max`` (m/s) /
+    ``k_p`` (1/s)) (module doc)."""
+    return min(float(tolerance), STALL_FRACTION * float(v_max) / float(k_p))
+
+
+STALL_ERROR = stall_error(k_p=50.0, v_max=0.35)  # m: the defaults' (5 mm)
 BETWEEN_COS = np.cos(np.radians(60.0))  # obstacle within 60° of the line to the reference
 
 
@@ -36,10 +60,11 @@ def _stats(x: Array) -> dict[str, float | None]:
     return {"final": _r(x[-1]), "max": _r(np.max(x)), "rms": _r(np.sqrt(np.mean(x * x)))}
 
 
-def local_minima(t: Array, p: Array, p_d: Array, obstacle: Array, dt: float
-                 ) -> list[dict[str, float]]:
+def local_minima(t: Array, p: Array, p_d: Array, obstacle: Array, dt: float,
+                 error: float = STALL_ERROR) -> list[dict[str, float]]:
     """Episodes where the end effector stalls (speed < STALL_SPEED for ≥ STALL_TIME)
-    away from its reference (‖e_p‖ > STALL_ERROR) with the nearest obstacle point
+    away from its reference (‖e_p‖ > ``error``, m: :func:`stall_error` of the
+    run's gains; default the defaults') with the nearest obstacle point
     between it and the reference (within 60° of the line to it): the force-balance
     points of §4.4. ``obstacle`` (T, 3) is the nearest obstacle point per cycle
     (NaN when there is none)."""
@@ -52,7 +77,7 @@ def local_minima(t: Array, p: Array, p_d: Array, obstacle: Array, dt: float
     on = np.linalg.norm(to_o, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         cos = np.einsum("ij,ij->i", e, to_o) / (en * on)
-    flag = (v < STALL_SPEED) & (en > STALL_ERROR) & np.nan_to_num(cos > BETWEEN_COS)
+    flag = (v < STALL_SPEED) & (en > error) & np.nan_to_num(cos > BETWEEN_COS)
     out = []
     k = 0
     n = len(t)
@@ -90,7 +115,12 @@ def replay_metrics(run: ReplayRun, config_digest: str) -> dict[str, Any]:
         "frames": {"processed": len(run.frames.t), "skipped": len(run.skipped),
                    "skipped_reasons": sorted({r for _, r in run.skipped}),
                    "points_median": (int(np.median(run.frames.n_points))
-                                     if run.frames.n_points else None)},
+                                     if run.frames.n_points else None),
+                   "isolated_total": int(sum(run.frames.isolated)),
+                   "isolated_max": max(run.frames.isolated, default=0),
+                   "isolated_per_frame": [[_r(t_f), int(n)] for t_f, n
+                                          in zip(run.frames.t, run.frames.isolated, strict=True)
+                                          if n]},
         "position_error": _stats(e_p),
         "orientation_error": _stats(e_o) if run.task.get("control") == "pose" else None,
         "regulating_s": _r(float(regulating.sum()) * run.dt),
@@ -127,7 +157,11 @@ def replay_metrics(run: ReplayRun, config_digest: str) -> dict[str, Any]:
     else:
         out["joint_limit_margin"] = None
     nearest = _nearest_points(run)
-    out["local_minima"] = (local_minima(t, R["p"], R["p_d"], nearest, run.dt)
+    tol = float(run.task.get("tolerance", WAYPOINT_TOL)) if run.task["type"] == "waypoints" \
+        else WAYPOINT_TOL
+    err = stall_error(k_p=run.k_p, v_max=run.v_max, tolerance=tol)
+    out["local_minimum_error"] = _r(err)
+    out["local_minima"] = (local_minima(t, R["p"], R["p_d"], nearest, run.dt, err)
                            if t.size else [])
     if run.task["type"] == "waypoints":
         out["waypoints"] = {"count": run.n_waypoints, "reached": len(run.waypoints),

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from hri_tools import __version__
+from hri_tools.atomic import interrupted_output
 from hri_tools.geometry import quaternion
 from hri_tools.logs import LogWriter, partial_path, schemas
 from hri_tools.replay.provenance import versions
@@ -28,7 +29,8 @@ RATE_HZ = 100.0
 
 
 def write_replay_log(run: ReplayRun, path: str | Path, config_digest: str) -> Path:
-    """Write ``replay.mcap`` for ``run`` (atomically, through the log writer)."""
+    """Write ``replay.mcap`` for ``run`` (atomically, through the log writer); an
+    interrupted write is kept as ``replay.mcap.partial``."""
     model = load_robot()
     links = [n for n in model.links if n != model.root]
     t = run.records["t"]
@@ -41,9 +43,12 @@ def write_replay_log(run: ReplayRun, path: str | Path, config_digest: str) -> Pa
             "versions": json.dumps(versions(), sort_keys=True)}
     frame_t = np.array(run.frames.t)
     partial = partial_path(path)
-    partial.unlink(missing_ok=True)  # a derived output, not a recording worth recovering
+    partial.unlink(missing_ok=True)  # left by a failed run: a derived output, rewritten
     try:
-        _write(run, path, meta, model, links, t, every, frame_t)
+        with interrupted_output([path]):  # Ctrl-C / SIGTERM: kept as replay.mcap.partial
+            _write(run, path, meta, model, links, t, every, frame_t)
+    except KeyboardInterrupt:
+        raise
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
@@ -58,12 +63,18 @@ def _write(run: ReplayRun, path: str | Path, meta: dict[str, str], model, links,
         path_pts: list[np.ndarray] = []
         ref_pts: list[np.ndarray] = []
         f = 0
-        for k in range(0, len(t), every):
+        steps = range(0, len(t), every)
+        tree = list(model.tree_links)
+        rows = [tree.index(n) for n in links]
+        tf = w.encode_tf_series(  # every /tf message in one pass (issue 16: no per-message cost)
+            [round(float(t[k]) * 1e9) for k in steps], [(schemas.BASE_FRAME, n) for n in links],
+            np.array([model.link_pose_array(run.q[k])[rows] for k in steps]).reshape(
+                len(steps), len(links), 4, 4))
+        for i, k in enumerate(steps):
             ns = round(float(t[k]) * 1e9)
             q = run.q[k]
             w.write_joint_state(ns, model.joint_names, q)
-            poses = model.link_poses(q)
-            w.write_tf(ns, [(schemas.BASE_FRAME, n, poses[n]) for n in links])
+            w.write_encoded(tf, i)
             p, pd = run.records["p"][k], run.records["p_d"][k]
             qd = run.records["q_d"][k]
             T = np.eye(4)

@@ -1,10 +1,13 @@
 """What the controller sees of a depth frame: the obstacle cloud in the base frame.
 
 Depth → cloud (4.12) → robot removal (§4.3, the chosen method) → out-of-reach
-crop (§4.3.3, the floor below ``filter.min_height`` included) → voxel
-downsampling (open3d). The same function serves the
-offline replay and the closed-loop recording, so that a replay of a closed-loop
-log with the same configuration sees exactly the same points.
+crop (§4.3.3, the floor below ``filter.min_height`` included) → isolated
+pixels dropped (``filter.min_neighbours`` within ``filter.neighbour_radius``:
+:func:`~hri_tools.filtering.obstacles.isolated`) → voxel downsampling (open3d's
+voxel grid, compiled: the same points, without loading open3d).
+The same function serves the offline replay and the closed-loop recording, so
+that a replay of a closed-loop log with the same configuration sees exactly the
+same points.
 
 Which robot is removed (``remove_at``):
 
@@ -29,6 +32,7 @@ from numpy.typing import NDArray
 from hri_tools.config import Config
 from hri_tools.errors import InputError
 from hri_tools.filtering import RobotFilter
+from hri_tools.filtering.obstacles import drop_isolated
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.robot import RobotModel
 
@@ -48,17 +52,83 @@ class FrameCloud:
     kept: int  # obstacle pixels before downsampling
     removed: int  # pixels removed as robot
     removed_points: Array | None = None  # the robot's points, downsampled (on request)
+    isolated: int = 0  # kept pixels dropped as isolated (not obstacles)
+
+
+#: The voxel key (an int64 over the cloud's grid) holds at most this many voxels.
+MAX_GRID_VOXELS = 2**63 - 1
 
 
 def voxel_downsample(points: Array, voxel: float) -> Array:
-    """Voxel-grid downsampling with open3d (centroid per occupied voxel); the rows
-    are sorted lexicographically so that the output does not depend on hash order."""
-    if voxel <= 0 or len(points) == 0:
-        return np.ascontiguousarray(points, dtype=float)
-    import open3d as o3d
+    """Voxel-grid downsampling (centroid per occupied voxel), bit for bit open3d's
+    ``PointCloud.voxel_down_sample`` (tests/replay/test_replay_perception.py); the rows
+    are sorted lexicographically so that the output does not depend on hash order.
 
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=float)))
-    return _sorted_rows(np.asarray(pc.voxel_down_sample(voxel).points))
+    ``points`` (N, 3) in any frame (m), ``voxel`` the edge (m; ≤ 0: no downsampling).
+    Raises :class:`PerceptionError` for a non-finite point or voxel (open3d would give
+    a different, meaningless cloud) and for a grid too fine to key in int64 (the
+    cloud's span over ``voxel``, multiplied over the axes, ≥ 2^63)."""
+    pts = np.ascontiguousarray(points, dtype=float)
+    if not np.isfinite(voxel):
+        raise PerceptionError(f"voxel downsampling: the voxel size is {voxel} (not finite)")
+    if voxel <= 0 or len(pts) == 0:
+        return pts
+    if not np.isfinite(pts).all():
+        bad = int((~np.isfinite(pts)).any(axis=1).sum())
+        raise PerceptionError(f"voxel downsampling: {bad} of {len(pts)} points have a "
+                              "non-finite coordinate (NaN or inf)")
+    lo = pts.min(axis=0) - voxel * 0.5
+    with np.errstate(over="ignore"):  # an overflow to inf is refused just below
+        top = np.floor((pts.max(axis=0) - lo) / voxel)  # the last cell per axis, as the kernel
+    voxels = 1
+    for c in top:
+        voxels = voxels * (int(c) + 1) if np.isfinite(c) else MAX_GRID_VOXELS + 1
+    if voxels > MAX_GRID_VOXELS:
+        span = pts.max(axis=0) - pts.min(axis=0)
+        raise PerceptionError(f"voxel downsampling: a {voxel:g} m voxel over a cloud of "
+                              f"{span[0]:.3g} x {span[1]:.3g} x {span[2]:.3g} m makes a grid "
+                              f"of {voxels:.3g} voxels, more than an int64 key holds "
+                              f"(2^63): use a larger voxel")
+    return _sorted_rows(_voxel_centroids(pts, float(voxel)))
+
+
+@njit(cache=True)
+def _voxel_centroids(points: Array, voxel: float) -> Array:
+    """open3d's voxel grid: the voxel of a point is ``floor((p - lo) / voxel)`` per
+    axis with ``lo`` the cloud's minimum less half a voxel; a voxel's point is the sum
+    of its points in index order divided by their count (as open3d accumulates)."""
+    n = points.shape[0]
+    lo = np.empty(3)
+    span = np.empty(3, np.int64)
+    for c in range(3):
+        lo[c] = points[:, c].min() - voxel * 0.5
+    cells = np.empty((n, 3), np.int64)
+    for i in range(n):
+        for c in range(3):
+            cells[i, c] = np.int64(np.floor((points[i, c] - lo[c]) / voxel))
+    for c in range(3):
+        span[c] = cells[:, c].max() + 1
+    key = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]
+    order = np.argsort(key, kind="mergesort")  # stable: index order within a voxel
+    out = np.empty((n, 3))
+    m = 0
+    i = 0
+    while i < n:
+        j = i
+        sx = sy = sz = 0.0
+        while j < n and key[order[j]] == key[order[i]]:
+            r = order[j]
+            sx += points[r, 0]
+            sy += points[r, 1]
+            sz += points[r, 2]
+            j += 1
+        count = float(j - i)
+        out[m, 0] = sx / count
+        out[m, 1] = sy / count
+        out[m, 2] = sz / count
+        m += 1
+        i = j
+    return out[:m]
 
 
 @njit(cache=True)
@@ -102,11 +172,8 @@ class Perception:
         self.method = self.filter.method
         self.remove_at = remove_at
         self.voxel = config.filter.voxel if voxel is None else float(voxel)
-        if self.voxel > 0:
-            import numba
-
-            numba.get_num_threads()  # start numba's threads before open3d loads its own
-            import open3d  # noqa: F401  (loaded here, in the set-up, not at the first frame)
+        self.neighbour_radius = config.filter.neighbour_radius
+        self.min_neighbours = config.filter.min_neighbours
 
     def __call__(self, depth_mm: NDArray[np.uint16], camera: PinholeCamera, T_bd: Array,
                  q_logged: Array | None, q_replayed: Array,
@@ -131,5 +198,7 @@ class Perception:
                     index = np.concatenate((obs.robot_index, obs.index[hit]))
                     robot = np.concatenate((robot, keep[hit]))[np.argsort(index, kind="stable")]
                 keep = keep[~hit]
+        keep, n_isolated = drop_isolated(keep, self.neighbour_radius, self.min_neighbours)
         gone = voxel_downsample(robot, self.voxel) if robot is not None else None
-        return FrameCloud(voxel_downsample(keep, self.voxel), len(keep), n_robot, gone)
+        return FrameCloud(voxel_downsample(keep, self.voxel), len(keep), n_robot, gone,
+                          n_isolated)

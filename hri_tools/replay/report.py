@@ -15,6 +15,7 @@ from hri_tools.atomic import write_text
 from hri_tools.config import Config
 from hri_tools.filtering.shapes import METHODS
 from hri_tools.replay.batch import run_batch
+from hri_tools.replay.claims import experiment_claims
 from hri_tools.replay.figures import plot_replay
 from hri_tools.replay.metrics import comparison, replay_metrics
 from hri_tools.replay.output import write_replay_log
@@ -74,6 +75,9 @@ def run_job(job: ReplayJob, progress: Callable[[float, float], None] | None = No
                            "runs": metrics}
     if len(runs) == 2:
         doc["comparison"] = comparison(metrics[runs[0][0]], metrics[runs[1][0]])
+    claims = experiment_claims(runs[0][1].metadata.get("scenario", ""), metrics)
+    if claims:  # an experiment's log replayed with and without avoidance
+        doc["claims"] = claims
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "metrics.json", _dumps(doc))
     files = ["metrics.json"]
@@ -87,7 +91,7 @@ def run_job(job: ReplayJob, progress: Callable[[float, float], None] | None = No
     return {"log": job.log, "out_dir": str(out), "files": files,
             "runs": {n: _headline(m) for n, m in metrics.items()},
             "truncated": first["truncated"], "seconds": seconds,
-            "replayed_s": first["replayed_s"]}
+            "replayed_s": first["replayed_s"], **({"claims": claims} if claims else {})}
 
 
 def _headline(m: dict[str, Any]) -> dict[str, Any]:
@@ -100,7 +104,8 @@ def _headline(m: dict[str, Any]) -> dict[str, Any]:
             "truth_min_robot_obstacle": gt.get("min_robot_obstacle"),
             "regulating_s": m["regulating_s"], "switches": m["switch_count"],
             "local_minima": len(m["local_minima"]), "frames": m["frames"]["processed"],
-            "skipped": m["frames"]["skipped"], "stopped": m["stopped"]}
+            "skipped": m["frames"]["skipped"], "isolated_points": m["frames"]["isolated_total"],
+            "stopped": m["stopped"]}
 
 
 def _job_entry(job: ReplayJob) -> dict[str, Any]:

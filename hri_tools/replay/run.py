@@ -37,6 +37,7 @@ from hri_tools.replay.cycles import CompiledCycles
 from hri_tools.replay.loop import ClosedLoop, FrameLog
 from hri_tools.replay.perception import REMOVE_AT, Perception
 from hri_tools.robot import RobotModel, load_robot
+from hri_tools.robot.limits import insane_joints
 from hri_tools.sensing.parallel import kernel_threads
 
 Array = NDArray[np.float64]
@@ -86,6 +87,8 @@ class ReplayRun:
     truth_min_chain: Array
     segment_names: tuple[str, ...]
     segment_radii: Array
+    k_p: float  # the controller's position gain K_p (1/s)
+    v_max: float  # the controller's EE repulsion peak speed (m/s)
     switches: list[dict[str, float | bool]] = field(default_factory=list)
     waypoints: list[dict[str, float]] = field(default_factory=list)
     n_waypoints: int = 0
@@ -110,6 +113,8 @@ def _open(path: Path, stack_: contextlib.ExitStack) -> tuple[LogReader, str]:
         try:
             res = recover(path, tmp)
         except InputError:
+            raise exc from None
+        if res.saved == 0:  # nothing readable: the reader's error says why
             raise exc from None
         return LogReader(tmp), (f"{path}: {exc}; replayed the {res.saved} readable messages "
                                 f"({res.lost} lost)")
@@ -219,6 +224,11 @@ def replay_log(path: str | Path, config: Config | None = None,
             raise ReplayError(f"{path}: no joint state at the start ({start_ns / 1e9:g} s)")
         order = np.array([names.index(n) for n in model.joint_names])
         q0 = np.asarray(js.position, float)[order]
+        bad = insane_joints(model.joint_names, q0, model.lower, model.upper)
+        if bad:
+            raise ReplayError(f"{path}: {js_topic}: joint {bad[0].joint} = {bad[0].value:.6g} "
+                              f"at the start is beyond the URDF limits (accepted up to "
+                              f"{bad[0].bound:.6g}): not a reading of this robot")
         qd0 = (np.asarray(js.velocity, float)[order] if js.velocity is not None
                else np.zeros(model.n))
         p0 = chain.link_pose(q0[idx])[:3, 3]
@@ -320,7 +330,7 @@ def replay_log(path: str | Path, config: Config | None = None,
             q=np.concatenate(qs) if qs else np.zeros((0, model.n)), frames=loop.frames,
             skipped=skipped, truth_t=np.array(truth_t), truth_min_robot=np.array(truth_robot),
             truth_min_chain=np.array(truth_chain), segment_names=ctl.links.names,
-            segment_radii=ctl.links.radii.copy(),
+            segment_radii=ctl.links.radii.copy(), k_p=cc.k_p, v_max=cc.v_max,
             switches=[{"t": s.t, "tau": s.tau, "regulating": s.regulating,
                        "distance": s.distance} for s in ctl.switches],
             waypoints=[{"index": e.index, "t": e.t, "error": e.error}

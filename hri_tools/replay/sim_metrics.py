@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from hri_tools.control.status import count
+from hri_tools.replay.claims import run_claims as run_claims  # sim_report's
 from hri_tools.replay.simulate import SimulationRun
 
 SERIES_HZ = 50.0

@@ -11,7 +11,7 @@ from typing import Any
 from hri_tools.atomic import write_text
 from hri_tools.config import Config
 from hri_tools.replay.sim_figures import plot_run_figures
-from hri_tools.replay.sim_metrics import compare, run_metrics
+from hri_tools.replay.sim_metrics import compare, run_claims, run_metrics
 from hri_tools.replay.simulate import SimulateError, plant_for, run_scenario
 from hri_tools.sim.scenarios import load_scenario
 
@@ -46,6 +46,7 @@ def simulate(scenario: str, out_dir: str | Path, *, mode: str = "avoidance",
                            "runs": metrics}
     if mode == "compare":
         out["comparison"] = compare(metrics["avoidance"], metrics["no_avoidance"])
+        out["claims"] = run_claims(sc.name, metrics)  # this row's own (others: script)
     out_dir = Path(out_dir)
     out["figures"] = ([p.name for p in plot_run_figures(runs, out_dir)] if figures else [])
     write_text(out_dir / "metrics.json", json.dumps(out, indent=2, allow_nan=False) + "\n")

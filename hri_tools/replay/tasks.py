@@ -80,7 +80,8 @@ def reference(task: dict[str, Any], p0: Array) -> Reference:
             return Regulation(p0)
         if kind == "waypoints":
             return Waypoints(np.array(task["waypoints"], dtype=float),
-                             float(task.get("tolerance", 0.005)))
+                             float(task.get("tolerance", 0.005)),
+                             hold=float(task.get("hold", 0.0)))
         if kind == "circle":
             c = task["circle"]
             center = np.array(c["center"], dtype=float)

@@ -1,31 +1,31 @@
-"""Robot model: URDF loading, chains, FK, point Jacobians, limits, segments."""
+"""Robot model: URDF loading, chains, FK, point Jacobians, limits, segments.
 
-from hri_tools.robot.chain import Chain, ChainLink
-from hri_tools.robot.errors import RobotError
-from hri_tools.robot.ik import IKResult, solve_ik
-from hri_tools.robot.limits import LimitViolation, limit_margin, violations, within_limits
-from hri_tools.robot.model import RobotModel, Segments, load_robot
-from hri_tools.robot.stand_in import URDF_PATH, build_urdf, joint_names
-from hri_tools.robot.urdf import Joint, RobotDescription, load_urdf, parse_urdf
+The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`).
+"""
 
-__all__ = [
-    "URDF_PATH",
-    "Chain",
-    "ChainLink",
-    "IKResult",
-    "Joint",
-    "LimitViolation",
-    "RobotDescription",
-    "RobotError",
-    "RobotModel",
-    "Segments",
-    "build_urdf",
-    "joint_names",
-    "limit_margin",
-    "load_robot",
-    "load_urdf",
-    "parse_urdf",
-    "solve_ik",
-    "violations",
-    "within_limits",
-]
+from hri_tools import lazy_exports
+
+_EXPORTS = {
+    "Chain": "chain",
+    "ChainLink": "chain",
+    "RobotError": "errors",
+    "IKResult": "ik",
+    "solve_ik": "ik",
+    "LimitViolation": "limits",
+    "limit_margin": "limits",
+    "violations": "limits",
+    "within_limits": "limits",
+    "RobotModel": "model",
+    "Segments": "model",
+    "load_robot": "model",
+    "URDF_PATH": "stand_in",
+    "build_urdf": "stand_in",
+    "joint_names": "stand_in",
+    "Joint": "urdf",
+    "RobotDescription": "urdf",
+    "load_urdf": "urdf",
+    "parse_urdf": "urdf",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

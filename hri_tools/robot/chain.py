@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,6 +25,17 @@ class ChainLink:
     name: str
     anchor: int
     offset: Array
+
+
+class KernelArrays(NamedTuple):
+    """A chain as :mod:`hri_tools.robot.kernels` takes it: ``fixed`` (n, 4, 4), the
+    constant transform from the previous movable joint's frame (the base for the
+    first) to each movable joint's; ``axes`` (n, 3), each joint's axis in its own
+    frame; ``prismatic`` (n,) flags."""
+
+    fixed: Array
+    axes: Array
+    prismatic: NDArray[np.bool_]
 
 
 class Chain:
@@ -96,6 +108,11 @@ class Chain:
         self.upper = np.array([j.upper for j in joints])
         self.velocity = np.array([j.velocity for j in joints])
         self.link_names: tuple[str, ...] = tuple(links)
+
+    @property
+    def kernel_arrays(self) -> KernelArrays:
+        """The arrays the compiled kinematics take (:class:`KernelArrays`; read only)."""
+        return KernelArrays(self._fixed, self._axes, self._prismatic)
 
     # ------------------------------------------------------------------ inputs
     def check_q(self, q: ArrayLike) -> Array:

@@ -56,3 +56,38 @@ def violations(names: tuple[str, ...], q: ArrayLike, lower: ArrayLike, upper: Ar
             if abs(qd[i]) > vm[i]:
                 out.append(LimitViolation(name, "velocity", float(qd[i]), float(vm[i])))
     return out
+
+
+#: How far past a URDF position limit a logged joint value may lie before it is refused
+#: as not a reading of this robot: 10 % of the joint's range plus 0.1 (rad or m). Encoders
+#: read slightly past soft limits; a value beyond this is a wrong robot, unit or topic.
+SANE_RANGE_FRACTION = 0.1
+SANE_ABSOLUTE_MARGIN = 0.1
+
+
+def sane_bounds(lower: ArrayLike, upper: ArrayLike) -> tuple[Array, Array]:
+    """Per joint, the widest logged value accepted: the limits widened by
+    ``SANE_RANGE_FRACTION`` of the range plus ``SANE_ABSOLUTE_MARGIN``; ±inf for a
+    joint without finite limits (continuous)."""
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    limited = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    margin = np.where(limited, SANE_RANGE_FRACTION * (hi - lo) + SANE_ABSOLUTE_MARGIN, 0.0)
+    return (np.where(limited, lo - margin, -np.inf), np.where(limited, hi + margin, np.inf))
+
+
+def insane_joints(names: tuple[str, ...], q: ArrayLike, lower: ArrayLike,
+                  upper: ArrayLike) -> list[LimitViolation]:
+    """Every joint whose logged value is non-finite or outside :func:`sane_bounds`
+    (``bound`` is the widened limit it passed, NaN for a non-finite value)."""
+    q = np.asarray(q, dtype=float)
+    lo, hi = sane_bounds(lower, upper)
+    out = []
+    for i, name in enumerate(names):
+        if not np.isfinite(q[i]):
+            out.append(LimitViolation(name, "position", float(q[i]), float("nan")))
+        elif q[i] < lo[i]:
+            out.append(LimitViolation(name, "position", float(q[i]), float(lo[i])))
+        elif q[i] > hi[i]:
+            out.append(LimitViolation(name, "position", float(q[i]), float(hi[i])))
+    return out

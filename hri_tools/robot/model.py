@@ -140,16 +140,19 @@ class RobotModel:
 
     def segments(self, q: ArrayLike, table: Mapping[str, Segment] | None = None,
                  poses: Mapping[str, Array] | None = None) -> Segments:
-        """Bounding segments (link axis from joint origin to joint origin) at ``q``."""
+        """Bounding segments at ``q``: from ``offset`` in ``link``'s frame to
+        ``end_offset`` in ``end``'s frame (by default the two frame origins)."""
         table = table if table is not None else self.config.segments
         if poses is None:
             poses = self.link_poses(q)
         ends = np.empty((len(table), 2, 3))
         for k, (name, seg) in enumerate(table.items()):
-            for end, link in enumerate((seg.link, seg.end)):
+            for end, (link, point) in enumerate(((seg.link, seg.offset),
+                                                 (seg.end, seg.end_offset))):
                 if link not in poses:
                     raise RobotError(f"robot.segments.{name}: unknown link {link!r}")
-                ends[k, end] = poses[link][:3, 3]
+                T = poses[link]
+                ends[k, end] = T[:3, :3] @ np.asarray(point, dtype=float) + T[:3, 3]
         return Segments(tuple(table), tuple(s.link for s in table.values()), ends,
                         np.array([s.radius for s in table.values()]))
 

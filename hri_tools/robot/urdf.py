@@ -45,26 +45,43 @@ class RobotDescription:
     source: str
 
 
-def _floats(text: str | None, n: int, what: str, default: float = 0.0) -> NDArray[np.float64]:
+def floats(text: str | None, n: int, what: str, default: float = 0.0) -> NDArray[np.float64]:
+    """The ``n`` finite numbers of an attribute's ``text`` (``default`` each when the
+    attribute is absent); :class:`RobotError` naming ``what`` otherwise."""
     if text is None:
         return np.full(n, default)
     try:
         vals = np.array([float(x) for x in text.split()])
     except ValueError:
         raise RobotError(f"{what}: not {n} numbers: {text!r}") from None
-    if vals.shape != (n,):
-        raise RobotError(f"{what}: expected {n} numbers, got {text!r}")
+    if vals.shape != (n,) or not np.all(np.isfinite(vals)):
+        raise RobotError(f"{what}: expected {n} finite numbers, got {text!r}")
     return vals
 
 
-def parse_urdf(text: str, source: str = "<string>") -> RobotDescription:
-    """Parse URDF text into a :class:`RobotDescription`."""
+def urdf_root(text: str, source: str) -> ET.Element:
+    """The ``<robot>`` element of URDF text; :class:`RobotError` naming ``source``."""
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise RobotError(f"{source}: not valid XML: {exc}") from None
     if root.tag != "robot":
         raise RobotError(f"{source}: top element is <{root.tag}>, expected <robot>")
+    return root
+
+
+def read_urdf_text(path: str | Path) -> str:
+    """A URDF file's text; :class:`RobotError` naming the file when it cannot be read."""
+    p = Path(path)
+    try:
+        return p.read_text()
+    except OSError as exc:
+        raise RobotError(f"{p}: cannot read URDF: {exc.strerror}") from None
+
+
+def parse_urdf(text: str, source: str = "<string>") -> RobotDescription:
+    """Parse URDF text into a :class:`RobotDescription`."""
+    root = urdf_root(text, source)
     links = tuple(el.get("name", "") for el in root.findall("link"))
     if len(set(links)) != len(links) or "" in links:
         raise RobotError(f"{source}: link names must be unique and non-empty")
@@ -80,10 +97,10 @@ def parse_urdf(text: str, source: str = "<string>") -> RobotDescription:
         if parent is None or child is None:
             raise RobotError(f"{where}: needs <parent> and <child>")
         origin_el = el.find("origin")
-        xyz = _floats(origin_el.get("xyz") if origin_el is not None else None, 3, f"{where} xyz")
-        rpy = _floats(origin_el.get("rpy") if origin_el is not None else None, 3, f"{where} rpy")
+        xyz = floats(origin_el.get("xyz") if origin_el is not None else None, 3, f"{where} xyz")
+        rpy = floats(origin_el.get("rpy") if origin_el is not None else None, 3, f"{where} rpy")
         axis_el = el.find("axis")
-        axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, f"{where} axis")
+        axis = floats(axis_el.get("xyz") if axis_el is not None else None, 3, f"{where} axis")
         if axis_el is None:
             axis = np.array([1.0, 0.0, 0.0])
         lower, upper, velocity = -np.inf, np.inf, np.inf
@@ -112,9 +129,4 @@ def parse_urdf(text: str, source: str = "<string>") -> RobotDescription:
 
 def load_urdf(path: str | Path) -> RobotDescription:
     """Read and parse a URDF file."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise RobotError(f"{p}: cannot read URDF: {exc.strerror}") from None
-    return parse_urdf(text, str(p))
+    return parse_urdf(read_urdf_text(path), str(Path(path)))

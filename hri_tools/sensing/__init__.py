@@ -1,39 +1,27 @@
-"""Sensing: depth images to point clouds (4.12) and the Kinect noise model."""
+"""Sensing: depth images to point clouds (4.12) and the Kinect noise model.
 
-from hri_tools.geometry.camera import PinholeCamera
-from hri_tools.sensing.cloud import (
-    NO_READING,
-    OUT_OF_RANGE,
-    VALID,
-    VALID_OUTSIDE_ROI,
-    Cloud,
-    depth_to_cloud,
-    depth_to_cloud_reference,
-)
-from hri_tools.sensing.errors import SensingError
-from hri_tools.sensing.noise import (
-    apply_noise,
-    axial_sigma,
-    gate_range,
-    lateral_jitter,
-    quantize_depth,
-    to_millimetres,
-)
+The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`).
+"""
 
-__all__ = [
-    "NO_READING",
-    "OUT_OF_RANGE",
-    "VALID",
-    "VALID_OUTSIDE_ROI",
-    "Cloud",
-    "PinholeCamera",
-    "SensingError",
-    "apply_noise",
-    "axial_sigma",
-    "depth_to_cloud",
-    "depth_to_cloud_reference",
-    "gate_range",
-    "lateral_jitter",
-    "quantize_depth",
-    "to_millimetres",
-]
+from hri_tools import lazy_exports
+
+_EXPORTS = {
+    "PinholeCamera": "hri_tools.geometry.camera",
+    "NO_READING": "cloud",
+    "OUT_OF_RANGE": "cloud",
+    "VALID": "cloud",
+    "VALID_OUTSIDE_ROI": "cloud",
+    "Cloud": "cloud",
+    "depth_to_cloud": "cloud",
+    "depth_to_cloud_reference": "cloud",
+    "SensingError": "errors",
+    "apply_noise": "noise",
+    "axial_sigma": "noise",
+    "gate_range": "noise",
+    "lateral_jitter": "noise",
+    "quantize_depth": "noise",
+    "to_millimetres": "noise",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

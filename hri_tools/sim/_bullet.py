@@ -59,9 +59,10 @@ class Bullet:
     """One pybullet physics server in DIRECT mode (no window)."""
 
     def __init__(self) -> None:
+        self.cid: int = -1  # set first: __del__ may run if connect is interrupted
         self.p = pybullet()
         with quiet():
-            self.cid: int = self.p.connect(self.p.DIRECT)
+            self.cid = self.p.connect(self.p.DIRECT)
         if self.cid < 0:  # pragma: no cover
             from hri_tools.sim.errors import SimError
 

@@ -58,10 +58,16 @@ class StepInfo(NamedTuple):
     stopped: tuple[str, ...]
 
 
+step_chain = _step_chain
+"""The closed-form step of one chain's command, compiled (for compiled loops, with
+a :class:`ClosedFormStep`): ``step_chain(u_chain, idx, q, qd, lower, upper, vmax,
+dt, alpha, kinematic, u_cmd, cut, hit)``, in place on (q, qd)."""
+
+
 class ClosedFormStep(NamedTuple):
     """The plant's closed-form step for compiled loops (the arguments of
-    :func:`plant_kernels._step_chain` but the command and the state): limits (15),
-    dt, α and whether the plant is kinematic."""
+    :data:`step_chain` but the command and the state): limits (15), dt, α and
+    whether the plant is kinematic."""
 
     lower: Array
     upper: Array

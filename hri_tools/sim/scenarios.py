@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
 from hri_tools.config import SensorConfig
@@ -152,7 +151,7 @@ class Scenario:
 
 def _task(d: Any, where: str, p0: Array | None) -> dict[str, Any]:
     d = mapping(d, where, {"type", "control", "avoidance", "waypoints", "tolerance", "circle",
-                           "switch_on_obstacle"}, {"type", "control"})
+                           "switch_on_obstacle", "hold"}, {"type", "control"})
     out: dict[str, Any] = {"type": string(d["type"], f"{where}.type", TASKS),
                            "control": string(d["control"], f"{where}.control", CONTROLS)}
     av = d.get("avoidance", list(AVOIDANCE))
@@ -161,6 +160,8 @@ def _task(d: Any, where: str, p0: Array | None) -> dict[str, Any]:
     out["avoidance"] = list(av)
     if "tolerance" in d:
         out["tolerance"] = num(d["tolerance"], f"{where}.tolerance", positive=True)
+    if "hold" in d:  # s: each reached waypoint is held this long before the next
+        out["hold"] = num(d["hold"], f"{where}.hold", non_negative=True)
     if "switch_on_obstacle" in d:
         if not isinstance(d["switch_on_obstacle"], bool):
             raise ScenarioError(f"{where}.switch_on_obstacle: expected true or false")
@@ -263,6 +264,9 @@ def scenario_names() -> list[str]:
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """A bundled scenario by name (``sim1``, ``exp2``, ``calibration``, ...) or a YAML file."""
+    from hri_tools import yaml_io
+    from hri_tools.errors import short
+
     bundled = _bundled()
     key = str(name_or_path)
     if key in bundled:
@@ -270,18 +274,17 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     else:
         p = Path(key)
         if not (p.suffix in (".yaml", ".yml") and p.exists()):
-            raise ScenarioError(f"unknown scenario {key!r} (bundled: "
+            raise ScenarioError(f"unknown scenario {short(key)} (bundled: "
                                 f"{', '.join(scenario_names())}; or give a .yaml file)")
+        source = str(p)
         try:
-            text, source = p.read_text(), str(p)
-        except OSError as exc:
-            raise ScenarioError(f"{p}: cannot read: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ScenarioError(f"{source}: not valid YAML{where}") from None
+            text = yaml_io.read_text(p)
+        except yaml_io.YamlError as exc:
+            raise ScenarioError(str(exc)) from None
+    try:  # no aliases, bounded depth (yaml_io)
+        data = yaml_io.loads(text, source=source)
+    except yaml_io.YamlError as exc:
+        raise ScenarioError(str(exc)) from None
     return parse_scenario(data, source)
 
 

@@ -58,3 +58,35 @@ def test_progress_callback_and_euler_error_wrap():
     assert calls == [(1, 3), (2, 3), (3, 3)]
     R = euler_zyx_to_matrix(protocol.TRUE_PHI + np.array([2 * np.pi, 0.0, 0.01]))
     assert abs(protocol.euler_error(R) - 0.01) < 1e-12
+
+
+def test_fig_4_2_curves_end_at_the_final_errors_and_fall():
+    """The per-iteration errors (Fig. 4.2) of each Newton trial end at the trial's
+    final errors; the median falls from the start x0 = 0 to its plateau."""
+    res = protocol.run_protocol(30, seed=3)
+    np.testing.assert_allclose(res.newton_position[:, -1], res.position_errors["newton"])
+    np.testing.assert_allclose(res.newton_euler[:, -1], res.euler_errors["newton"])
+    assert res.newton_position.shape == (30, protocol.ITERATIONS + 1)
+    np.testing.assert_allclose(res.newton_position[:, 0], np.linalg.norm(protocol.TRUE_P))
+    med = np.median(res.newton_position, axis=0)
+    assert med[0] > 10 * med[-1]
+    d = protocol.to_dict(res)
+    assert len(d["fig_4_2"]["position_error"]["median"]) == protocol.ITERATIONS + 1
+
+
+def test_the_printed_run_percentile_by_brute_force():
+    res = protocol.run_protocol(40, seed=1)
+    ok = ~res.failed["newton"]
+    p = res.position_errors["newton"][ok]
+    e = res.euler_errors["newton"][ok]
+    want_p = 100.0 * sum(x <= 0.032 for x in p) / len(p)
+    want_e = 100.0 * sum(x <= 0.011 for x in e) / len(e)
+    assert res.reported_percentile() == {"position": want_p, "orientation": want_e}
+    assert protocol.to_dict(res)["dissertation_percentile"]["position"] == want_p
+
+
+def test_protocol_png_draws():
+    from hri_tools.calibration import plots
+
+    png = plots.protocol_png(protocol.run_protocol(5, seed=0))
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000

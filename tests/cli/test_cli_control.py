@@ -42,13 +42,16 @@ def _hri(*args: str) -> subprocess.CompletedProcess:
                           text=True, timeout=120, cwd=ROOT)
 
 
-def test_simulate_bad_input_is_one_line_exit_2(tmp_path):
-    for args in (["--scenario", "nope"], ["--scenario", "sim1", "--compare", "--no-avoidance"],
+def test_simulate_bad_input_is_one_line_exit_2(tmp_path, hri_cli):
+    r = _hri("simulate", "--scenario", "nope", "-o", str(tmp_path))  # the real console script
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    for args in (["--scenario", "sim1", "--compare", "--no-avoidance"],
                  ["--scenario", "exp1", "--duration", "0.1"],
                  ["--scenario", "sim1", "--plant", "ode"]):
-        r = _hri("simulate", *args, "-o", str(tmp_path))
-        assert r.returncode == 2, r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+        code, _, err = hri_cli("simulate", *args, "-o", str(tmp_path))
+        assert code == 2, err
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
 def test_fields_and_status_codes(tmp_path):

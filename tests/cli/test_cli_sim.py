@@ -12,17 +12,18 @@ HRI = [sys.executable, "-m", "cli.main"]
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
+    """The real console script (pybullet writes to the process's stdout, below Python)."""
     return subprocess.run([*HRI, *args], capture_output=True, text=True, timeout=120)
 
 
-def test_scenarios_json_and_table():
+def test_scenarios_json_and_table(hri_cli):
     r = run("scenarios", "--json")
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)
     assert [x["name"] for x in rows][:4] == ["calibration", "exp1", "exp2", "exp3"]
     assert {x["name"]: x["task"] for x in rows}["sim3"] == "circle"
-    r = run("scenarios")
-    assert r.returncode == 0 and "sim6" in r.stdout
+    code, out, _ = hri_cli("scenarios")
+    assert code == 0 and "sim6" in out
 
 
 def test_record_json_is_clean_and_the_log_is_written(tmp_path):
@@ -40,11 +41,11 @@ def test_record_json_is_clean_and_the_log_is_written(tmp_path):
     assert "wrote" in r.stdout and "4 camera frames" in r.stdout
 
 
-def test_record_errors_are_one_line_exit_2(tmp_path):
+def test_record_errors_are_one_line_exit_2(tmp_path, hri_cli):
     for args, msg in ((["--scenario", "nope"], "unknown scenario 'nope'"),
                       (["--scenario", "sim1", "--resolution", "1x1"], "320x240 or 640x480"),
-                      (["--scenario", "sim1", "--duration", "-1"], "duration must be positive")):
-        r = run("record", *args, "-o", str(tmp_path / "x.mcap"))
-        assert r.returncode == 2, (args, r.stderr)
-        assert msg in r.stderr and "Traceback" not in r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1
+                      (["--scenario", "sim1", "--duration", "-1"], "-1 must be > 0")):
+        code, _, err = hri_cli("record", *args, "-o", str(tmp_path / "x.mcap"))
+        assert code == 2, (args, err)
+        assert msg in err and "Traceback" not in err
+        assert len(err.strip().splitlines()) == 1

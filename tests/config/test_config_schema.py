@@ -67,3 +67,30 @@ def test_file_errors(tmp_path):
     p.write_text("- 1\n- 2\n")
     with pytest.raises(cfg.ConfigError, match="top level must be a mapping"):
         cfg.load(p)
+
+
+@pytest.mark.parametrize(("data", "message"), [
+    ({"controller": {"k_p": float("inf")}}, "controller.k_p: expected a finite number"),
+    ({"controller": {"p0": [float("nan"), 0, 0]}}, r"controller.p0\[0\]: expected a finite"),
+    ({"controller": {"k_p": 10**400}}, "controller.k_p: expected a finite number"),
+    ({"sensor": {"depth": {"width": 0}}}, r"sensor.depth.width: value 0 out of range \(must"),
+    ({"filter": {"lam": 10**6}}, "cap of 5000 shapes"),
+    ({"filter": {"voxel": 1e-12}}, "filter.voxel: value 1e-12 out of range"),
+    ({"robot": {"controlled_chain": "arm_middle"}}, "unknown chain 'arm_middle'"),
+    ({"controller": {"k_p": 600.0}}, "rate_hz"),
+])
+def test_non_finite_and_capped_values_name_the_key(data, message):
+    with pytest.raises(cfg.ConfigError, match=message) as info:
+        cfg.from_dict(data)
+    assert info.value.key is not None
+
+
+def test_check_lam_names_the_cap():
+    cfg.check_lam(5, 16)
+    with pytest.raises(cfg.ConfigError, match=r"--lam: .*\(MAX_SHAPES\)"):
+        cfg.check_lam(cfg.MAX_SHAPES, 2, "--lam")
+
+
+def test_range_text():
+    assert str(cfg.Range(0.0, 1.0, open_lo=True)) == "must be > 0 and ≤ 1"
+    assert cfg.Range(0.0, open_lo=True)(1e9) and not cfg.Range(0.0, open_lo=True)(0.0)

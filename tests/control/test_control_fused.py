@@ -24,7 +24,6 @@ from hri_tools.control import (
     Waypoints,
     change_direction,
     control_law,
-    ee_repulsion,
     manipulability,
     orientation_velocity,
     position_error,
@@ -33,6 +32,7 @@ from hri_tools.control import (
     stack,
     velocity_scale,
 )
+from hri_tools.control.ee_repulsion import ee_repulsion  # the function, not the module
 from hri_tools.control.joint_limit_weight import near_limit
 from hri_tools.control.quaternion_kernels import quat_from_rotation, quat_orientation_error
 from hri_tools.control.record import FIELDS, CycleRecord

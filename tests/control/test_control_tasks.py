@@ -122,17 +122,17 @@ def test_setpoint_kernel_leaves_a_possible_waypoint_switch_to_python():
     ref = wp.compiled()
     p_d, v = np.empty(3), np.empty(3)
     far = np.array([0.5, 0.0, 1.1])
-    assert setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, far,
+    assert setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, 0.0, far,
                            p_d, v)
     np.testing.assert_array_equal(p_d, wp.points[0])
     assert not v.any()
     near = np.array([0.5, 0.0, 1.0 + 0.01 * (1 + 1e-12)])  # not reached, but within the margin
-    assert not setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, near,
-                               p_d, v)
+    assert not setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, 0.0,
+                               near, p_d, v)
     c = Circle([0.0, 0.0, 1.0], 0.1, [1.0, 0.0, 0.0], 4.0, laps=1.0)
     ref = c.compiled()
     for tau in (0.0, 1.3, 4.0, 5.0):  # the last two: after the lap, held
-        assert setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, tau,
+        assert setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, tau, 0.0,
                                far, p_d, v)
         p, pv = c.point(tau)
         np.testing.assert_array_equal(p_d, p)
@@ -147,3 +147,31 @@ def test_switch_mode_has_the_hysteresis_of_3_4():
     assert switch_mode(True, 0.24, 0.2, 0.05) and not switch_mode(True, 0.25, 0.2, 0.05)
     assert not switch_mode(False, float("nan"), 0.2, 0.0)
     assert switch_mode(True, float("nan"), 0.2, 0.0)  # no evidence: stays regulating
+
+
+def test_waypoints_hold_each_reached_one_then_move_on():
+    """With ``hold`` the reached waypoint stays the setpoint for hold s (the event at
+    the reach), then the next; the compiled kernel regulates it meanwhile and leaves
+    the end of the hold to Python."""
+    from hri_tools.control.tasks.setpoint_kernel import setpoint_kernel
+
+    pts = np.array([[0.5, 0.0, 1.0], [0.5, 0.2, 1.0], [0.5, 0.2, 0.8]])
+    wp = Waypoints(pts, tol=0.01, hold=2.0)
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    assert np.array_equal(wp.setpoint(0.0, pts[0], q, 1.0).p_d, pts[0])  # reached at t = 1
+    assert wp.switched and wp.reached[0].t == 1.0 and wp.index == 0
+    ref = wp.compiled()
+    p_d, v = np.empty(3), np.empty(3)
+    assert setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, 2.9,
+                           pts[0], p_d, v)  # within the tolerance but holding: compiled
+    np.testing.assert_array_equal(p_d, pts[0])
+    assert not setpoint_kernel(ref.kind, ref.values, ref.points, ref.index, ref.done, 0.0, 3.0,
+                               pts[0], p_d, v)  # the hold ends: Python
+    assert np.array_equal(wp.setpoint(0.0, pts[0], q, 2.9).p_d, pts[0]) and not wp.switched
+    assert np.array_equal(wp.setpoint(0.0, pts[0], q, 3.0).p_d, pts[1])
+    wp.setpoint(0.0, pts[1], q, 4.0)
+    wp.setpoint(0.0, pts[1], q, 6.0)
+    wp.setpoint(0.0, pts[2], q, 7.0)  # the last: reached, done, no hold
+    assert wp.done and [e.t for e in wp.reached] == [1.0, 4.0, 7.0]
+    with pytest.raises(ControlInputError, match="hold"):
+        Waypoints(pts, hold=-1.0)

@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[2]
 # fixtures exp*_closed_loop.mcap do not, to stay small)
 FIXTURES = sorted(p for p in (ROOT / "fixtures").glob("*.mcap")
                   if not p.stem.endswith("_closed_loop"))
-pytestmark = pytest.mark.skipif(not FIXTURES, reason="no fixture logs")
+assert FIXTURES, f"no fixture logs in {ROOT / 'fixtures'}"  # a hard dependency: fail, never skip
 
 
 @pytest.fixture

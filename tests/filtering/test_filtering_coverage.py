@@ -1,4 +1,5 @@
-"""Collision geometry sampling, and whether the default radii cover the stand-in."""
+"""Link geometry sampling (primitives and meshes), and whether the default radii cover
+the stand-in and fitted shapes cover a mesh robot (the Panda from pybullet_data)."""
 
 from __future__ import annotations
 
@@ -30,7 +31,8 @@ def test_samples_lie_on_the_primitive_surfaces() -> None:
             half = np.array(p.size) / 2
             assert np.all(np.abs(local) <= half + 1e-12)
             assert np.all(np.isclose(np.abs(local), half).any(axis=1))
-        elif p.kind == "cylinder":
+        else:
+            assert p.kind == "cylinder"
             r, h = p.size
             rho = np.hypot(local[:, 0], local[:, 1])
             on_side = np.isclose(rho, r) & (np.abs(local[:, 2]) <= h / 2 + 1e-12)
@@ -104,3 +106,90 @@ def test_default_radii_cover_the_stand_in(robot) -> None:
     assert min(c.covered for c in cyl) < 0.9  # the target sphere past the tool tip
     capped = coverage(RobotFilter(robot, "cylinders", cylinder_caps=True), qs, spacing=0.02)
     assert np.mean([c.covered for c in capped]) > np.mean([c.covered for c in cyl])
+
+
+def test_capsule_and_mesh_samples_lie_on_their_surface(tmp_path) -> None:
+    """A capsule's samples are at distance r from its axis segment; a mesh file's
+    samples (scaled, placed by the origin) lie on trimesh's placed mesh."""
+    import trimesh
+
+    trimesh.creation.box(extents=(0.1, 0.2, 0.3)).export(tmp_path / "b.stl")
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text("""<robot name="r">
+      <link name="pill"><collision><origin xyz="0 0 0.1" rpy="0.3 0 0"/>
+        <geometry><capsule radius="0.04" length="0.2"/></geometry></collision></link>
+      <link name="box"><collision><origin xyz="0.5 0 0"/>
+        <geometry><mesh filename="b.stl" scale="2 1 1"/></geometry></collision></link>
+      </robot>""")
+    pill, box = collision_geometry(urdf)
+    rng = np.random.default_rng(5)
+    local = transform_points(invert(pill.origin), sample_surface(pill, 2000, rng))
+    z = np.clip(local[:, 2], -0.1, 0.1)
+    assert np.linalg.norm(local - np.stack([0 * z, 0 * z, z], axis=1), axis=1) == \
+        pytest.approx(0.04, abs=1e-12)
+    assert 0.3 < np.mean(np.abs(local[:, 2]) < 0.1) < 0.9  # side and caps both sampled
+    pts = sample_surface(box, 2000, rng) - [0.5, 0.0, 0.0]  # STL: float32 vertices
+    assert np.all(np.abs(pts) <= np.array([0.1, 0.1, 0.15]) + 1e-7)
+    assert np.all(np.isclose(np.abs(pts), [0.1, 0.1, 0.15], atol=1e-7).any(axis=1))
+    assert set(sample_links([pill, box], 0.02, seed=1)) == {"pill", "box"}
+
+
+def test_coverage_on_a_mesh_robot_with_fitted_shapes() -> None:
+    """The Panda's links are meshes: coverage samples them, and the segments that
+    ``hri robot shapes`` fits hold every sample with each method (own segments need no
+    padding)."""
+    import os
+
+    import pybullet_data
+
+    from hri_tools import config as cfg
+    from hri_tools.robot import load_robot, load_urdf
+    from hri_tools.robot.profile import profile_dict
+    from hri_tools.robot.shape_fit import fit_robot
+
+    path = os.path.join(pybullet_data.getDataPath(), "franka_panda/panda.urdf")
+    geoms = collision_geometry(path)
+    assert {g.kind for g in geoms} == {"mesh"}
+    c = cfg.from_dict({"robot": profile_dict(fit_robot(path), load_urdf(path))})
+    model = load_robot(c.robot)
+    q = np.zeros(model.n)
+    for method, caps in [(m, False) for m in METHODS] + [("cylinders", True)]:
+        filt = RobotFilter(model, method, 5, table=c.robot.segments, cylinder_caps=caps,
+                           padding=1e-4)
+        cov = coverage(filt, [q], spacing=0.02)
+        assert {r.link for r in cov} == {g.link for g in geoms}
+        assert all(r.needed_own <= 0.0 and r.covered == 1.0 for r in cov), \
+            (method, [(r.link, r.needed_own) for r in cov if r.needed_own > 0])
+
+
+def test_reach_bounds_include_prismatic_travel() -> None:
+    """reach.py (kept here beside the other Panda check): a slider on the root moves its
+    child 0.04 m, so the child's bound is its q = 0 distance plus 0.04; on the Panda
+    (fingers slide 0.04 m), FK over random configurations with the fingers often at
+    their limit never places a link origin past its bound."""
+    import os
+
+    import pybullet_data
+
+    from hri_tools.filtering.reach import reach_bounds
+    from hri_tools.robot import RobotModel, load_urdf, parse_urdf
+
+    slider = RobotModel(parse_urdf("""<robot name="s"><link name="a"/><link name="b"/>
+      <joint name="j" type="prismatic"><parent link="a"/><child link="b"/>
+        <origin xyz="0.1 0 0"/><axis xyz="1 0 0"/><limit lower="-0.01" upper="0.04"/>
+      </joint></robot>"""))
+    assert reach_bounds(slider, np.zeros(3))["b"] == pytest.approx(0.14, abs=1e-12)
+    model = RobotModel(load_urdf(os.path.join(pybullet_data.getDataPath(),
+                                              "franka_panda/panda.urdf")))
+    c = np.array([0.0, 0.0, 0.3])
+    bound = reach_bounds(model, c)
+    prismatic = np.array([j.type == "prismatic" for j in model.joints])
+    assert prismatic.sum() == 2
+    rng = np.random.default_rng(6)
+    lo, hi = np.maximum(model.lower, -np.pi), np.minimum(model.upper, np.pi)
+    for _ in range(300):
+        q = rng.uniform(lo, hi)
+        q[prismatic] = hi[prismatic]
+        poses = model.link_poses(q)
+        for link, b in bound.items():
+            assert np.linalg.norm(poses[link][:3, 3] - c) <= b + 1e-9, link

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 # fixtures exp*_closed_loop.mcap do not, to stay small)
 FIXTURES = sorted(p for p in (ROOT / "fixtures").glob("*.mcap")
                   if not p.stem.endswith("_closed_loop"))
-needs_fixtures = pytest.mark.skipif(not FIXTURES, reason="no fixture logs")
+assert FIXTURES, f"no fixture logs in {ROOT / 'fixtures'}"  # a hard dependency: fail, never skip
 
 
 def test_tf_chain_composes_and_inverts() -> None:
@@ -47,7 +47,6 @@ def test_ground_truth_extrinsics_nearest_within_tolerance() -> None:
     assert ext.at(50) is None
 
 
-@needs_fixtures
 def test_extrinsics_sources(tmp_path: Path, robot, small_log) -> None:
     src = FIXTURES[0]
     with LogReader(small_log(tmp_path / "a.mcap", src)) as r:
@@ -64,7 +63,6 @@ def test_extrinsics_sources(tmp_path: Path, robot, small_log) -> None:
     assert isinstance(exc.value, InputError) and "no extrinsics" in str(exc.value)
 
 
-@needs_fixtures
 def test_missing_joints_and_gaps(tmp_path: Path, robot, small_log) -> None:
     src = FIXTURES[0]
     with LogReader(small_log(tmp_path / "d.mcap", src, drop_joint="arm_right_joint_4_u")) as r, \
@@ -81,7 +79,6 @@ def test_missing_joints_and_gaps(tmp_path: Path, robot, small_log) -> None:
     assert frames[0].q.shape == (robot.n,)
 
 
-@needs_fixtures
 @pytest.mark.parametrize("fixture", FIXTURES, ids=lambda p: p.stem)
 def test_fast_path_equals_reference_on_fixture_frames(robot, fixture: Path) -> None:
     """Every 6th frame by default; HRI_FULL_FIXTURE_CHECK=1 checks every frame."""
@@ -103,7 +100,6 @@ def test_fast_path_equals_reference_on_fixture_frames(robot, fixture: Path) -> N
     assert n >= 5
 
 
-@needs_fixtures
 @pytest.mark.parametrize("fixture", FIXTURES, ids=lambda p: p.stem)
 def test_default_methods_remove_the_robot_on_fixtures(robot, fixture: Path) -> None:
     """≥ 99 % of the ground-truth robot points go, for spheres, ellipsoids and capped

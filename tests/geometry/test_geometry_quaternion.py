@@ -82,3 +82,31 @@ def test_orientation_error_direction_is_the_rotation_axis():
     qd = quat.from_axis_angle([0, 0, 1], 0.4)
     e = quat.orientation_error(qd, [1, 0, 0, 0])
     np.testing.assert_allclose(e, [0, 0, np.sin(0.2)], atol=1e-15)
+
+
+def test_from_matrices_is_from_matrix_bit_for_bit_on_every_branch(rng):
+    """Each of the four Shepperd branches (and ties, NaN, the 4x4 block, any stack shape):
+    row k of from_matrices is from_matrix of matrix k, byte for byte."""
+    Rs = [quat.to_matrix(q) for q in _random_quats(rng, 200)]
+    Rs += [np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1]),
+           np.diag([-1.0, -1, -1]), np.zeros((3, 3)), np.full((3, 3), np.nan)]
+    for axis in np.eye(3):  # near half turns: branches 1..3 win by a hair
+        Rs += [quat.to_matrix(quat.from_axis_angle(axis + 1e-3, a))
+               for a in (np.pi, np.pi - 1e-9, np.pi - 1e-5)]
+    Rs.append(np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]))  # t = 2 r11 - t: first wins
+    Rs.append(np.diag([1.0, 1.0, -1.0]))  # three-way tie (not a rotation)
+    nan_diag = np.eye(3)
+    nan_diag[1, 1] = np.nan  # NaN never chosen as the largest
+    Rs.append(nan_diag)
+    R = np.array(Rs)
+    want = np.array([quat.from_matrix(r) for r in R])
+    got = quat.from_matrices(R)
+    assert got.shape == (len(R), 4)
+    assert got.tobytes() == want.tobytes()
+    T = np.tile(np.eye(4), (len(R), 1, 1))
+    T[:, :3, :3] = R
+    assert quat.from_matrices(T[:, :3, :3].reshape(-1, 1, 3, 3)).reshape(-1, 4).tobytes() == \
+        want.tobytes()
+    # every branch was exercised: the largest component is each of s, x, y, z somewhere
+    finite = np.isfinite(want).all(axis=1)
+    assert set(np.argmax(np.abs(want[finite]), axis=1)) == {0, 1, 2, 3}

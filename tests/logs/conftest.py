@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
@@ -12,6 +14,10 @@ import pytest
 from hri_tools.geometry import PinholeCamera, homogeneous, rpy_to_matrix
 from hri_tools.logs import LogWriter
 from hri_tools.robot import joint_names
+
+_HERE = os.path.dirname(__file__)
+if _HERE not in sys.path:  # for the helper modules beside this file (log_layouts)
+    sys.path.insert(0, _HERE)
 
 NAMES = joint_names()
 H, W = 24, 32

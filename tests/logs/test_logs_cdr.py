@@ -9,6 +9,7 @@ from rosbags.typesys import Stores, get_typestore
 from hri_tools.geometry import quaternion
 from hri_tools.logs import cdr_decode as dec
 from hri_tools.logs import cdr_encode as enc
+from hri_tools.logs import cdr_tf
 from hri_tools.logs import schemas as sch
 
 TS = get_typestore(Stores.ROS2_HUMBLE)
@@ -87,7 +88,7 @@ def test_joint_state_matches_rosbags(names: list[str], with_velocity: bool) -> N
 def test_tf_pose_posearray_match_rosbags(logkit) -> None:  # type: ignore[no-untyped-def]
     Ms = [logkit.pose(i) for i in range(3)]
     trs = [("base_link", f"c{i}" * (i + 1), M) for i, M in enumerate(Ms)]
-    ours = _joined(enc.tf_message([99] * len(trs), trs))
+    ours = bytes(cdr_tf.tf_message([99] * len(trs), trs))
     ref = T[sch.TF_MESSAGE](transforms=[
         T["geometry_msgs/msg/TransformStamped"](
             header=_header(99, p), child_frame_id=c,

@@ -216,3 +216,99 @@ def test_convert_cli(tmp_path: Path, monkeypatch, capsys) -> None:  # type: igno
     report = json.loads(capsys.readouterr().out)
     failed = {c["name"]: c["detail"] for c in report["checks"] if c["status"] == "failed"}
     assert list(failed) == ["camera_info"] and "/camera/rgb/image_raw" in failed["camera_info"]
+
+
+def test_ros2_directory_named_dot_bag_converts(tmp_path: Path) -> None:
+    """ROS 1 or ROS 2 is decided by what the path is (a directory), never by its name."""
+    from hri_tools.logs.bag_source import is_ros2_bag
+
+    named, plain = tmp_path / "run.bag", tmp_path / "run"
+    _write_ros2(named, "sqlite3")
+    _write_ros2(plain, "sqlite3")
+    assert is_ros2_bag(named)
+    a, b = convert(named, tmp_path / "a.mcap"), convert(plain, tmp_path / "b.mcap")
+    assert a.messages == b.messages > 0 and a.topics == b.topics
+    ros1 = tmp_path / "x.mcap"  # a ROS 1 bag under a ROS 2 storage name
+    _write_ros1(ros1)
+    assert not is_ros2_bag(ros1)
+    assert convert(ros1, tmp_path / "c.mcap").messages > 0
+
+
+def test_readable_connections_of_a_topic_convert_when_another_does_not(tmp_path: Path
+                                                                       ) -> None:
+    """Two ROS 1 publishers of /joint_states, one with a definition that does not parse:
+    the other's messages convert, message indices count within the topic."""
+    from rosbags.rosbag1 import Writer
+
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    T = ts.types
+    typ = "sensor_msgs/msg/JointState"
+    src = tmp_path / "two.bag"
+    with Writer(src) as w:
+        good = w.add_connection("/joint_states", typ, typestore=ts, callerid="/a")
+        bad = w.add_connection("/joint_states", typ, msgdef="this is ::: not a msg",
+                               md5sum="0" * 32, callerid="/b")
+        for k in range(6):
+            msg = T[typ](header=T["std_msgs/msg/Header"](
+                seq=k, stamp=T["builtin_interfaces/msg/Time"](sec=1, nanosec=k), frame_id=""),
+                name=["j"], position=np.array([np.nan if k == 4 else k / 3]),
+                velocity=np.zeros(0), effort=np.zeros(0))
+            w.write(good if k % 2 == 0 else bad, 10**9 + k, ts.serialize_ros1(msg, typ))
+    result = convert(src, tmp_path / "out.mcap")
+    assert result.topics["/joint_states"]["count"] == 2  # k = 0, 2 (4 is NaN)
+    assert "/joint_states" in result.unreadable and "/joint_states" not in result.skipped
+    assert result.rejected == {"/joint_states": 1}
+    assert any(w.startswith(f"{src}: topic /joint_states: left out 1 of 3 messages")
+               and "(first: message 2: position: not finite" in w for w in result.warnings)
+    assert any("skipped 1 connections that cannot be read: /joint_states: type "
+               f"{typ}: message definition does not parse" in w for w in result.warnings)
+    with LogReader(tmp_path / "out.mcap") as r:
+        assert [m.position[0] for _, m in r.decoded("/joint_states")] == [0.0, 2 / 3]
+
+
+def test_hash_mismatch_is_a_warning_and_the_topic_converts(tmp_path: Path) -> None:
+    from rosbags.rosbag2 import Writer
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    typ = "sensor_msgs/msg/JointState"
+    T = ts.types
+    src = tmp_path / "in_bag"
+    with Writer(src, version=9) as w:
+        c = w.add_connection("/joint_states", typ,
+                             msgdef=ts.generate_msgdef(typ, ros_version=2)[0],
+                             rihs01="RIHS01_" + "ab" * 32)
+        msg = T[typ](header=T["std_msgs/msg/Header"](
+            stamp=T["builtin_interfaces/msg/Time"](sec=1, nanosec=0), frame_id=""),
+            name=["j"], position=np.array([0.5]), velocity=np.zeros(0), effort=np.zeros(0))
+        w.write(c, 10**9, ts.serialize_cdr(msg, typ))
+    result = convert(src, tmp_path / "out.mcap")
+    assert result.topics["/joint_states"]["count"] == 1 and result.unreadable == {}
+    warn = [w for w in result.warnings if "hash" in w]
+    assert len(warn) == 1 and warn[0].startswith(f"{src}: topic /joint_states: type {typ}: ")
+    assert f"the bag's RIHS01_{'ab' * 32}" in warn[0] and ts.hash_rihs01(typ) in warn[0]
+
+
+def test_an_error_names_bag_topic_message_within_topic_and_field(tmp_path: Path) -> None:
+    from rosbags.rosbag2 import Writer
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    src = tmp_path / "in_bag"
+    with Writer(src, version=9) as w:
+        js = w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=ts)
+        img = w.add_connection("/cam", "sensor_msgs/msg/Image", typestore=ts)
+        for k in range(3):
+            head = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+                sec=1, nanosec=k), frame_id="cam")
+            w.write(js, 10**9 + 2 * k, ts.serialize_cdr(T["sensor_msgs/msg/JointState"](
+                header=head, name=["j"], position=np.array([0.0]), velocity=np.zeros(0),
+                effort=np.zeros(0)), "sensor_msgs/msg/JointState"))
+            short = k == 1  # the second image holds fewer bytes than its size says
+            w.write(img, 10**9 + 2 * k + 1, ts.serialize_cdr(T["sensor_msgs/msg/Image"](
+                header=head, height=2, width=2, encoding="mono8", is_bigendian=0, step=2,
+                data=np.zeros(2 if short else 4, np.uint8)), "sensor_msgs/msg/Image"))
+    with pytest.raises(ConvertError) as err:
+        convert(src, tmp_path / "out.mcap")
+    assert str(err.value).startswith(f"{src}: topic /cam: message 1 (sensor_msgs/msg/Image): "
+                                     "image data (2 B) too short")
+    assert not (tmp_path / "out.mcap").exists()

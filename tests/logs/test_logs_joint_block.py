@@ -62,14 +62,14 @@ def test_names_in_another_order_fall_back_to_the_same_values(tmp_path: Path) -> 
 
 
 def test_no_velocity_gives_none_and_stamps_are_exact(tmp_path: Path) -> None:
-    rows = [(t, NAMES, np.full(15, t * 1e-3), None) for t in (5, 1_000_000_007, 3_000_000_000)]
+    rows = [(t, NAMES, np.full(15, t * 1e-7), None) for t in (5, 1_000_000_007, 3_000_000_000)]
     write(tmp_path / "b.mcap", rows)
     with LogReader(tmp_path / "b.mcap") as r:
         block = decode_block(raw(r))
         traj = r.joint_states()
     assert block is not None and block.velocity is None and traj.velocity is None
     assert traj.stamps_ns.tolist() == [5, 1_000_000_007, 3_000_000_000]
-    np.testing.assert_array_equal(traj.position[:, 0], [5e-3, 1_000_000.007, 3_000_000.0])
+    np.testing.assert_array_equal(traj.position[:, 0], [5e-7, 100.0000007, 300.0])
 
 
 def test_backwards_stamps_still_raise(tmp_path: Path) -> None:
@@ -88,3 +88,34 @@ def test_last_stamp_and_a_window_read_only_part_of_the_log(name: str) -> None:
         part = r.joint_states(start_ns=lo, end_ns=hi)  # log time = stamp in our logs
     np.testing.assert_array_equal(part.stamps_ns, traj.stamps_ns[10:40])
     np.testing.assert_array_equal(part.position, traj.position[10:40])
+
+
+def _cdr_joint_states(effort: list[float]) -> list[bytes]:
+    """Three JointState messages serialized by rosbags (not our encoder), the second with
+    ``effort``."""
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    JS, Header, Time = (ts.types[t] for t in ("sensor_msgs/msg/JointState",
+                                             "std_msgs/msg/Header",
+                                             "builtin_interfaces/msg/Time"))
+    out = []
+    for k in range(3):
+        eff = np.array(effort if k == 1 else [0.0] * len(NAMES), dtype=float)
+        msg = JS(header=Header(stamp=Time(sec=k, nanosec=0), frame_id=""), name=list(NAMES),
+                 position=np.zeros(len(NAMES)), velocity=np.zeros(len(NAMES)), effort=eff)
+        out.append(bytes(ts.serialize_cdr(msg, "sensor_msgs/msg/JointState")))
+    return out
+
+
+def test_block_and_message_paths_check_effort_alike() -> None:
+    from hri_tools.logs.reader import decode_checked
+    from hri_tools.logs.validate import BadValueError
+
+    datas = _cdr_joint_states([0.0] * 14 + [float("nan")])
+    with pytest.raises(BadValueError, match="effort"):
+        decode_block(datas)
+    with pytest.raises(BadValueError, match="effort"):
+        decode_checked("sensor_msgs/msg/JointState", "/joint_states", datas[1])
+    block = decode_block(_cdr_joint_states([1.0] * 15))  # finite effort: the block path
+    assert block is not None and block.position.shape == (3, 15)

@@ -50,7 +50,8 @@ def chunky_log(tmp_path_factory, logkit):  # type: ignore[no-untyped-def]
 
 def test_recover_cut_at_half_saves_every_message_before_the_cut_chunk(chunky_log: Path,
                                                                      tmp_path: Path) -> None:
-    from hri_tools.logs import mcap_read as mr
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
 
     data = chunky_log.read_bytes()
     cut = len(data) // 2
@@ -59,10 +60,11 @@ def test_recover_cut_at_half_saves_every_message_before_the_cut_chunk(chunky_log
     with LogReader(chunky_log) as r, open(chunky_log, "rb") as f:
         before = [ci for ci in r.index.chunk_indexes
                   if ci.chunk_start_offset + ci.chunk_length <= cut]
-        dec = mr.ChunkDecoder(chunky_log)
+        chunks = [rec for rec in StreamReader(f, emit_chunks=True).records
+                  if isinstance(rec, Chunk)][:len(before)]
         want = sorted((r.topics_by_id[m.channel_id].topic, m.log_time, bytes(m.data))
-                      for ci in before
-                      for m in mr.chunk_messages(mr.read_chunk(f, ci, dec), chunky_log, 0))
+                      for chunk in chunks for m in breakup_chunk(chunk)
+                      if isinstance(m, Message))
         total = r.message_count
     out = tmp_path / "fixed.mcap"
     res = recover(src, out)
@@ -137,7 +139,7 @@ _RECORDER = textwrap.dedent("""
             w.write_depth(i * 33_000_000, np.full((60, 80), i % 60000, np.uint16))
             for k in range(3):
                 t = i * 33_000_000 + k * 11_000_000
-                w.write_joint_state(t, ["a", "b"], [i, k])
+                w.write_joint_state(t, ["a", "b"], [(i % 1000) * 1e-3, k])
             i += 1
             if i == 150:
                 print("ready", flush=True)

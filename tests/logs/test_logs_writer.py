@@ -59,12 +59,14 @@ def test_refuses_to_clobber_an_unfinished_recording(tmp_path: Path) -> None:
     LogWriter(other).close()
 
 
-def test_keyboard_interrupt_finishes_and_renames(tmp_path: Path) -> None:
+def test_keyboard_interrupt_finishes_and_keeps_the_partial(tmp_path: Path) -> None:
     out = tmp_path / "rec.mcap"
+    out.write_bytes(b"an older recording")
     with pytest.raises(KeyboardInterrupt), LogWriter(out) as w:
         w.write_depth(0, np.zeros((4, 5), np.uint16))
         raise KeyboardInterrupt
-    assert _meta(out)["hri_recording"]["status"] == "interrupted"
+    assert out.read_bytes() == b"an older recording"  # the final name is never taken
+    assert _meta(partial_path(out))["hri_recording"]["status"] == "interrupted"
 
 
 def test_same_input_same_bytes(tmp_path: Path, logkit) -> None:  # type: ignore[no-untyped-def]
@@ -158,9 +160,9 @@ def test_signal_finishes_the_log(tmp_path: Path, sig: int, mode: str) -> None:
     rest, _ = proc.communicate(timeout=30)
     assert proc.returncode == 3
     assert rest.split() == ["interrupted", str(int(sig))]
-    assert out.exists() and not partial_path(out).exists()
-    assert _meta(out)["hri_recording"]["status"] == "interrupted"
-    with LogReader(out) as r:
+    assert not out.exists() and partial_path(out).exists()
+    assert _meta(partial_path(out))["hri_recording"]["status"] == "interrupted"
+    with LogReader(partial_path(out)) as r:
         n = r.topics["/camera/depth/image_raw"].count
         assert n >= 200
         values = [int(f.depth_mm[0, 0]) for f in r.frames(require_camera_info=False,
@@ -188,3 +190,90 @@ def test_empty_pointcloud_round_trips(tmp_path):
     clouds = list(LogReader(p).pointclouds("/cloud"))
     assert len(clouds) == 1
     assert np.asarray(clouds[0].points).shape[0] == 0
+
+
+def _ros_pose(t: tuple, q: tuple) -> np.ndarray:
+    return np.array([*t, *q], dtype=float)
+
+
+@pytest.mark.parametrize(("pose", "field", "detail"), [
+    (_ros_pose((0, 0, 0), (0, 0, 0, 0)), "rotation", "zero quaternion"),
+    (_ros_pose((np.nan, 0, 0), (0, 0, 0, 1)), "translation", "not finite"),
+    (_ros_pose((0, 0, 0), (0, np.inf, 0, 1)), "rotation", "not finite"),
+    (_ros_pose((0, -1.0001e4, 0), (0, 0, 0, 1)), "translation", "beyond 10000 m"),
+])
+def test_poses_the_readers_refuse_are_refused(tmp_path: Path, pose: np.ndarray, field: str,
+                                              detail: str) -> None:
+    """What validate.pose7 refuses on reading, the writer refuses on writing (every path)."""
+    from hri_tools.logs.validate import BadValueError, pose7
+    from hri_tools.logs.writer_checks import WriteValueError
+
+    with pytest.raises(BadValueError, match=detail):  # the reader's own verdict
+        pose7(tuple(pose))
+    good = _ros_pose((1.0, 2.0, 3.0), (0, 0, 0, 1))
+    with LogWriter(tmp_path / "a.mcap") as w:
+        calls = [lambda: w.write_pose("/p", 1, "world", pose),
+                 lambda: w.write_pose_array("/pa", 1, "world", [good, pose]),
+                 lambda: w.write_tf(1, [("a", "b", good), ("b", "c", pose)]),
+                 lambda: w.write_tf(1, [("a", "b", np.eye(4)), ("b", "c", pose)]),  # mixed
+                 lambda: w.encode_tf_series([1, 2], [("a", "b")],
+                                            np.stack([good, pose])[:, None])]
+        names = ["/p: pose", "/pa: pose 1", "/tf: b->c", "/tf: b->c", "/tf: message 1: a->b"]
+        for call, name in zip(calls, names, strict=True):
+            with pytest.raises(WriteValueError, match=detail) as err:
+                call()
+            assert (err.value.name, err.value.field) == (name, field)
+            assert str(err.value).startswith(f"{name}: {field}: ")
+
+
+def test_translation_bound_on_4x4_and_boundary_values_pass_doctor(tmp_path: Path) -> None:
+    from hri_tools.logs.doctor import doctor
+    from hri_tools.logs.validate import MAX_TRANSLATION_ABS
+    from hri_tools.logs.writer_checks import WriteValueError
+
+    far = np.eye(4)
+    far[2, 3] = np.nextafter(MAX_TRANSLATION_ABS, np.inf)
+    edge = np.eye(4)
+    edge[2, 3] = -MAX_TRANSLATION_ABS
+    out = tmp_path / "a.mcap"
+    with LogWriter(out) as w:
+        for call in (lambda: w.write_pose("/p", 1, "world", far),
+                     lambda: w.write_tf(1, [("a", "b", far)]),
+                     lambda: w.encode_tf_series([1], [("a", "b")], far[None, None])):
+            with pytest.raises(WriteValueError, match="translation: beyond"):
+                call()
+        nan = np.eye(4)
+        nan[3, 3] = np.nan
+        with pytest.raises(WriteValueError, match="matrix: not finite"):
+            w.write_pose("/p", 1, "world", nan)
+        w.write_pose("/p", 1, "world", edge)
+        w.write_tf(1, [("a", "b", edge), ("b", "c", np.eye(4))])
+        w.write_encoded(w.encode_tf_series([2], [("a", "b")], edge[None, None]))
+        tiny = _ros_pose((0, 0, 0), (0, 0, 0, 1e-6))  # the smallest quaternion accepted
+        w.write_pose("/q", 1, "world", tiny)
+    assert not doctor(out).failed
+    with LogReader(out) as r:
+        assert np.array_equal(r.poses("/p").poses[0], edge)
+        assert sum(1 for _ in r.decoded("/tf")) == 2
+
+
+def test_joint_states_and_camera_info_the_readers_refuse_are_refused(tmp_path: Path) -> None:
+    from hri_tools.geometry import PinholeCamera
+    from hri_tools.logs.writer_checks import WriteValueError
+
+    with LogWriter(tmp_path / "a.mcap") as w:
+        for kwargs, field in ((dict(position=[np.nan]), "position"),
+                              (dict(position=[2e3]), "position"),
+                              (dict(position=[0.0], velocity=[np.inf]), "velocity"),
+                              (dict(position=[0.0], effort=[np.nan]), "effort")):
+            with pytest.raises(WriteValueError) as err:
+                w.write_joint_state(1, ["j"], **kwargs)
+            assert err.value.field == field and str(err.value).startswith("/joint_states: ")
+        with pytest.raises(WriteValueError, match="duplicate"):
+            w.write_joint_state(1, ["j", "j"], [0.0, 1.0])
+        cam = PinholeCamera(4, 3, 2.0, 2.0, 2.0, 1.5)
+        with pytest.raises(WriteValueError, match="D: not finite") as err:
+            w.write_camera_info(1, cam, "f", "/info", distortion=[np.nan] * 5)
+        assert err.value.field == "D"
+        with pytest.raises(WriteValueError, match="exceeds the cap"):
+            w.write_depth(1, np.zeros((1, 4097 * 4096), np.uint16))

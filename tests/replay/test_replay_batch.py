@@ -34,7 +34,8 @@ def test_bad_jobs():
 
 
 def test_dask_local_cluster_gives_the_same_results():
-    distributed = pytest.importorskip("dask.distributed")
+    from dask import distributed  # a hard dependency: fail, never skip
+
     items = [3, 1, 2]
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
@@ -43,6 +44,7 @@ def test_dask_local_cluster_gives_the_same_results():
 
 
 def test_dask_unreachable_address():
-    pytest.importorskip("dask.distributed")
+    import dask.distributed  # noqa: F401  (a hard dependency: fail, never skip)
+
     with pytest.raises(BatchError, match="cannot connect"):
         run_batch(work, [1], dask_address="tcp://127.0.0.1:9")

@@ -77,7 +77,8 @@ def test_jobs_and_dask_give_the_serial_results(closed_loop_log, circle_log, tmp_
 
     serial = run_many(jobs("serial"))
     pooled = run_many(jobs("pool"), n_jobs=2)
-    distributed = pytest.importorskip("dask.distributed")
+    from dask import distributed  # a hard dependency: fail, never skip
+
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         dasked = run_many(jobs("dask"), dask_address=cluster.scheduler_address)
@@ -123,33 +124,45 @@ def _copy_without(src: Path, dst: Path, drop: set[str]) -> Path:
     ({"/joint_states"}, "no /joint_states"),
     ({"/tf_static", "/ground_truth/camera_pose"}, "no extrinsics"),
 ])
-def test_bad_logs_one_line_exit_2(closed_loop_log, tmp_path, drop, message):
+def test_bad_logs_one_line_exit_2(closed_loop_log, tmp_path, drop, message, in_process):
     bad = _copy_without(closed_loop_log, tmp_path / "bad.mcap", drop)
-    r = run_cli("replay", str(bad), "-o", str(tmp_path / "out"))
+    r = in_process("replay", str(bad), "-o", str(tmp_path / "out"))
     assert r.returncode == 2, r.stderr
     assert message in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """The real console script (one test; the others run in-process)."""
     return subprocess.run([*HRI, *args], capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture()
+def in_process(hri_cli):
+    """``hri ARGS`` in-process through the real error mapping, as a CompletedProcess."""
+
+    def call(*args: str) -> subprocess.CompletedProcess[str]:
+        code, out, err = hri_cli(*args)
+        return subprocess.CompletedProcess(list(args), code, out, err)
+
+    return call
 
 
 @pytest.mark.parametrize(("args", "message"), [
     (["--task", "spiral"], "--task"),
     (["--method", "boxes"], "--method"),
 ])
-def test_unknown_method_or_task(closed_loop_log, tmp_path, args, message):
-    r = run_cli("replay", str(closed_loop_log), "-o", str(tmp_path), *args)
+def test_unknown_method_or_task(closed_loop_log, tmp_path, args, message, in_process):
+    r = in_process("replay", str(closed_loop_log), "-o", str(tmp_path), *args)
     assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
 
-def test_truncated_log_replays_what_is_readable(closed_loop_log, tmp_path):
+def test_truncated_log_replays_what_is_readable(closed_loop_log, tmp_path, in_process):
     data = closed_loop_log.read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) * 2 // 3])
-    r = run_cli("replay", str(cut), "-o", str(tmp_path / "out"), "--no-figures", "--json")
+    r = in_process("replay", str(cut), "-o", str(tmp_path / "out"), "--no-figures", "--json")
     assert r.returncode == 1, r.stderr
     assert "readable messages" in r.stderr and "Traceback" not in r.stderr
     out = json.loads(r.stdout)["results"][0]

@@ -40,7 +40,9 @@ def test_references_and_terms_follow_table_3_1():
 
 @pytest.fixture(scope="module")
 def sim1_runs():
-    return [run_scenario("sim1", avoidance=av, duration=1.5) for av in (True, False)]
+    # 15 s: each corner of the rectangle is held 4.5 s (sim1.yaml's task.hold), and the
+    # obstacle comes nearest while the rectangle runs
+    return [run_scenario("sim1", avoidance=av, duration=15.0) for av in (True, False)]
 
 
 def test_sim1_reaches_the_waypoints_and_avoidance_keeps_links_farther(sim1_runs):
@@ -49,12 +51,12 @@ def test_sim1_reaches_the_waypoints_and_avoidance_keeps_links_farther(sim1_runs)
     for m in (ma, mb):
         assert m["waypoints"]["reached"] == 4 and m["task_completed"] and m["stopped"] is None
         assert np.all(np.diff(m["waypoints"]["times"]) > 0)
-        assert m["cycles"] == 750
+        assert m["cycles"] == 7500
     c = compare(ma, mb)
     assert c["min_link_distance"]["larger_with_avoidance"]
     assert ma["ground_truth_min_distance"] > mb["ground_truth_min_distance"]
     # the controller saw the obstacles where pybullet has them
-    assert a.obstacle_points.shape == (750, 3, 3)
+    assert a.obstacle_points.shape == (7500, 3, 3)
 
 
 def test_metrics_are_json_and_counts_add_up(sim1_runs):
@@ -62,7 +64,7 @@ def test_metrics_are_json_and_counts_add_up(sim1_runs):
     text = json.dumps(m, allow_nan=False)
     assert "series" in json.loads(text)
     assert m["status_counts"]["link_obstacle"] == m["cycles"]
-    assert len(m["series"]["t"]) == len(m["series"]["position_error"]) == 75
+    assert len(m["series"]["t"]) == len(m["series"]["position_error"]) == 750  # every 10th cycle
 
 
 def test_circle_switches_to_regulation_and_recovers():

@@ -19,7 +19,7 @@ P0 = np.array([0.816, 0.656, 1.337])
 def test_all_bundled_scenarios_parse():
     names = scenario_names()
     assert names == ["calibration", "exp1", "exp2", "exp3", "sim1", "sim2", "sim3", "sim4",
-                     "sim5", "sim6"]
+                     "sim5", "sim6", "singular"]
     by = {s.name: s for s in list_scenarios()}
     # Table 3.1: tasks, controls and avoidance
     table = {"sim1": ("waypoints", "position", ["links", "ee"]),
@@ -61,6 +61,34 @@ def test_circle_passes_through_p0_and_static_obstacles_of_iii_vi_stay_beyond_rho
         for o in sc.build_obstacles():
             if o.path.kind == "static":
                 assert np.linalg.norm(pts - o.path.position(0), axis=1).min() > 0.6 + 0.04
+
+
+def test_scenarios_are_designed_to_test_their_claim(robot):
+    """What the issue asks of the scenarios, on their geometry: I and II hold each
+    corner (the task runs ~14 s, not 1 s); the pass of III-VI goes within ρ/3 of
+    the circle's −y side, where the EE is parked during it; in Exp. 2 the operator's
+    hand is raised above the last waypoint, on the far side from the third; the
+    singular scenario's waypoint is out of the arm's reach."""
+    for name in ("sim1", "sim2"):
+        assert load_scenario(name).task["hold"] >= 4.0
+    for name in ("sim3", "sim4", "sim5", "sim6"):
+        sc = load_scenario(name)
+        (moving,) = [o for o in sc.build_obstacles() if o.path.kind != "static"]
+        side = np.array(sc.task["circle"]["center"]) - [0.0, 0.1, 0.0]  # the −y point
+        path = np.array([moving.path.position(t) for t in np.linspace(0, 18, 1801)])
+        assert np.linalg.norm(path - side, axis=1).min() < 0.2
+    sc = load_scenario("exp2")
+    wps = np.array(sc.task["waypoints"])
+    hand = np.array(sc.obstacles[0]["reach_target"])
+    up = (wps[3] - wps[2]) / np.linalg.norm(wps[3] - wps[2])
+    assert sc.task["hold"] > 0 and np.dot(hand - wps[3], up) > 0.1  # beyond the last corner
+    assert np.linalg.norm(hand - wps[3]) < 0.2
+    sc = load_scenario("singular")
+    chain = robot.chain("arm_left")
+    rng = np.random.default_rng(0)
+    qs = rng.uniform(chain.lower, chain.upper, (4000, chain.n))
+    ee = np.array([chain.link_pose(q)[:3, 3] for q in qs])  # brute-force workspace
+    assert np.linalg.norm(ee - sc.task["waypoints"][0], axis=1).min() > 0.1
 
 
 def test_calibration_poses_show_the_target_where_stored(robot):

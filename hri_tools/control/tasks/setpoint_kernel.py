@@ -2,7 +2,8 @@
 the compiled cycles of the replay (:mod:`hri_tools.replay.cycles`).
 
 A regulation holds its point; a circle is :func:`~hri_tools.control.tasks.circle.circle_point`;
-waypoints hold the current one. A waypoint switch is an event the Python
+waypoints hold the current one (also while holding a reached one for its
+``hold``, until the hold's end, which is an event). A waypoint switch is an event the Python
 :meth:`~hri_tools.control.tasks.waypoints.Waypoints.setpoint` decides and records:
 the kernel reports, instead of a setpoint, that the cycle must run in Python
 whenever the end effector may be within the tolerance (with a relative margin of
@@ -24,14 +25,18 @@ WAYPOINT_MARGIN = 1e-9  # relative
 
 @njit(cache=True)
 def setpoint_kernel(kind: int, values: np.ndarray, points: np.ndarray, index: int,
-                    done: bool, tau: float, p: np.ndarray, p_d: np.ndarray,
+                    done: bool, tau: float, t: float, p: np.ndarray, p_d: np.ndarray,
                     pd_dot: np.ndarray) -> bool:
-    """p_d and ṗ_d at reference time ``tau``, the end effector at ``p``; False when
-    the cycle must run in Python (a waypoint may be reached: module doc)."""
+    """p_d and ṗ_d at reference time ``tau`` (s), cycle time ``t`` (s), the end
+    effector at ``p`` (m); False when the cycle must run in Python (a waypoint may
+    be reached, or its hold ends: module doc)."""
     if kind == REF_CIRCLE:
         circle_point(values, tau, p_d, pd_dot)
         return True
-    if kind != REF_REGULATION and not done:
+    if kind != REF_REGULATION and values[1] > -math.inf:  # holding a reached waypoint
+        if t >= values[1]:
+            return False
+    elif kind != REF_REGULATION and not done:
         e2 = 0.0
         for i in range(3):
             e = points[index, i] - p[i]

@@ -41,6 +41,7 @@ task:
     - [0.816, 0.656, 1.137]
     - [0.816, 0.656, 1.337]
   tolerance: 0.005          # m: a waypoint counts as reached within this
+  hold: 3.0                 # s: each reached waypoint is held, then the next
 motion: {type: task, speed: 0.1, hold: 1.0}   # scripted (no controller)
 # The Kinect as in 4.4: 2.25 m in front of the robot, 0.96 m high, facing it,
 # turned 15° (look_at y = 0.6 m) toward the left arm's workspace so that the
@@ -52,27 +53,27 @@ camera: {position: [2.25, 0.0, 0.96], look_at: [0.0, 0.6, 0.96]}
 world: {floor: true, wall_x: null}
 obstacles:
   # The operator (a 1.75 m human of primitives, one obstacle): walks in from the
-  # robot's left (+y, out of view), stops beside the end effector (torso centre
-  # 0.4 m from it in y), reaches with the left hand (the one toward the camera)
-  # to 0.14 m from the end effector, then retreats. Ground-point keyframes (x, y)
-  # and reach fractions are ours; the dissertation shows the scene only in photos.
+  # robot's left (+y, out of view) and stops beside the rectangle's last corner
+  # (p0); while the arm holds the third corner they raise the left hand above p0,
+  # 0.16 m over it: between the end effector, coming up from the third corner,
+  # and its last waypoint. The EE field then balances the attraction a few mm
+  # short of the waypoint (K_p e_p = v_mag(d): e_p ≤ v_max/K_p = 7 mm, more than
+  # the 5 mm tolerance), a local minimum, until the hand is withdrawn at 14 s;
+  # then the last waypoint is reached. Keyframes and reach are ours.
   - name: operator
     kind: operator
     height: 1.75
     face: [0.8, 0.65]               # always faces the end effector's start (x, y)
     path:
       type: keyframes
-      times: [0.0, 2.0, 7.0, 9.0, 11.0, 16.0, 19.0]
+      times: [0.0, 3.0, 16.0, 19.0]
       points: [
-        [0.95, 1.8, 0.0],
-        [0.95, 1.05, 0.0],
-        [0.95, 1.05, 0.0],
-        [0.95, 1.6, 0.0],
+        [0.95, 2.1, 0.0],
         [0.95, 1.05, 0.0],
         [0.95, 1.05, 0.0],
         [0.95, 2.1, 0.0]]
     arm: left
-    reach_target: [0.9, 0.80, 1.33]   # where the reaching hand goes
+    reach_target: [0.85, 0.70, 1.50]  # where the reaching hand goes: above p0
     reach:
-      times: [0.0, 2.0, 3.0, 6.0, 7.0, 11.0, 12.0, 15.0, 16.0]
-      values: [0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0]
+      times: [0.0, 7.0, 9.0, 13.5, 15.0]
+      values: [0.0, 0.0, 1.0, 1.0, 0.0]

@@ -3,7 +3,7 @@
 name: sim2
 description: "Table 3.1 II: 4 waypoints (rectangle), position + orientation control, link + EE avoidance"
 source: "dissertation 3.3.2"
-duration: 20.0
+duration: 15.0
 # Start configuration (rad), every joint ≥ 75% of its half-range from its limits.
 # Left arm: numerical IK (hri_tools.sim.poses.start_configuration) for tool0 at p0
 # with the tool (−z of tool0) pointing forward (+x, toward the camera); the right
@@ -41,6 +41,9 @@ task:
     - [0.816, 0.656, 1.137]
     - [0.816, 0.656, 1.337]
   tolerance: 0.005          # m: a waypoint counts as reached within this
+  hold: 4.5                 # s: each reached corner is held, then the next: the
+                            # rectangle takes ~14 s, so the task still runs when the
+                            # moving obstacle comes nearest
 # Scripted motion for `hri record` (no controller): resolved-rate IK along the
 # task path, minimum-jerk segments at 0.1 m/s, 1 s at each waypoint.
 motion: {type: task, speed: 0.1, hold: 1.0}
@@ -64,8 +67,11 @@ obstacles:
     radius: 0.04
     path: {type: static, position: [0.55, 0.80, 1.10]}   # 0.30 m below and outside the forearm
   # Dynamic obstacle: moves parallel to the task plane, 0.23 m in front of it
-  # (x = 1.05 m), back and forth across the rectangle along y (±0.35 m, 8 s period).
+  # (x = 1.05 m), back and forth across the rectangle along y (±0.35 m, 8 s
+  # period), starting at its −y end (phase −π/2), far from p0: it crosses the
+  # rectangle at 2, 6 and 10 s, while the corners are being reached and held.
   - name: moving
     kind: sphere
     radius: 0.04
-    path: {type: oscillate, center: [1.05, 0.53, 1.25], amplitude: [0.0, 0.35, 0.0], period: 8.0}
+    path: {type: oscillate, center: [1.05, 0.53, 1.25], amplitude: [0.0, 0.35, 0.0], period: 8.0,
+           phase: -1.5707963}

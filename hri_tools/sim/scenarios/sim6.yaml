@@ -63,19 +63,18 @@ obstacles:
     radius: 0.04
     path: {type: static, position: [0.20, 0.15, 1.52]}   # 0.27 m above the shoulder (link_2_l)
   # Dynamic obstacle (the same in III-VI): one pass parallel to the task plane,
-  # 0.314 m in front of it (x = 1.13 m), at the circle's height, from y = 1.8 m
-  # to y = −0.9 m at 0.15 m/s; within ρ = 0.6 m of the end effector for about
-  # 7 s of the pass, nearest 0.31 m from it. It clears the tip of the tool
-  # (which points forward, to x = 0.936 m) by 0.19 m, about as close as the
-  # static obstacles come to the upper arm on the circle: during the pass the EE
-  # is regulated (§3.4) and, with the orientation held too (IV, VI), the tool
-  # segment cannot move at all, so a nearer pass would make the parked tool the
-  # closest link at the same distance with and without avoidance (x = 1.0 m
-  # did: 0.065 m in both runs of IV, the sphere 15 mm into the tool).
+  # 0.064 m in front of it (x = 0.88 m) and 0.16 m above the circle's centre
+  # height (z = 1.497 m), from y = 1.8 m to y = −0.9 m at 0.15 m/s. It enters ρ
+  # = 0.6 m of the end effector at ~5.2 s, half a turn into the circle, when the
+  # EE is near the circle's −y side; the reference then pauses (§3.4) and the
+  # pass goes over the parked EE at ~0.17 m (< ρ/3 = 0.2 m, where v_mag is
+  # 98% of v_max) and 0.17 m over the tool (pointing forward to x = 0.936 m):
+  # the nearest approach of the run, mid-task; then tracking resumes (~12.8 s).
+  # The static spheres stay ≥ 0.24 m from the arm, so they are not the minimum.
   - name: moving
     kind: sphere
     radius: 0.04
     path:
       type: keyframes
       times: [0.0, 18.0]
-      points: [[1.13, 1.8, 1.337], [1.13, -0.9, 1.337]]
+      points: [[0.88, 1.8, 1.497], [0.88, -0.9, 1.497]]

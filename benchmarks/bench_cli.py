@@ -1,0 +1,174 @@
+"""The command line: start-up per command, the first run after set-up, and the README's
+main job end to end against its replay loops.
+
+Usage: .venv/bin/python benchmarks/bench_cli.py [--smoke] [--repeat N]
+
+Start-up: each command line runs ``--repeat`` times (default 5) as a fresh process
+(the console script ``.venv/bin/hri``); the fastest wall time is reported (as
+``timeit`` does: on a shared machine the slower runs measure the other jobs) with
+its ratio to the peer, ``python -c "import click"`` measured the same way.
+
+First run: on an empty kernel cache (``NUMBA_CACHE_DIR`` in a temporary folder), the
+replay step of the warm-up (``python -m cli.warmup --step replay``, what
+scripts/setup.sh runs), then the main job (``hri replay fixtures/exp1_closed_loop.mcap
+--compare -o DIR``) twice, each a fresh process, with the kernels each compiled
+(numba's compile event, :func:`cli.compiling.compiles_recorded`).
+
+End to end: the main job's wall time (a fresh process, outputs included) against
+its two replay loops (``replay_log`` with and without avoidance) run in-process
+after a first run that loads the kernels, and the loop with and without the
+ground-truth distances. ``--smoke``: one run each, the first 1.5 s of the log, no
+per-command ``--help`` rows, no first runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+HRI = str(Path(sys.executable).with_name("hri"))
+LOG = ROOT / "fixtures" / "exp1_closed_loop.mcap"
+INFO_LOG = ROOT / "fixtures" / "static_obstacles.mcap"
+
+def _child_cpu() -> float:
+    u = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return u.ru_utime + u.ru_stime
+
+
+def run_timed(argv: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
+    """(wall s, CPU s) of one fresh process (it must succeed); the CPU time (user +
+    system) moves less than the wall time when other jobs share the cores."""
+    c0, t0 = _child_cpu(), time.perf_counter()
+    r = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, timeout=900,
+                       env={**os.environ, **(env or {})})
+    dt, dc = time.perf_counter() - t0, _child_cpu() - c0
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)}: exit {r.returncode}\n{r.stderr}")
+    return dt, dc
+
+
+def wall(argv: list[str], env: dict[str, str] | None = None) -> float:
+    """Wall seconds of one fresh process (it must succeed)."""
+    return run_timed(argv, env)[0]
+
+
+def fastest(argv: list[str], repeat: int, env: dict[str, str] | None = None
+            ) -> tuple[float, float]:
+    """The fastest (wall, CPU) of ``repeat`` runs (by wall time)."""
+    return min(run_timed(argv, env) for _ in range(repeat))
+
+
+def startup(repeat: int, smoke: bool) -> list[tuple[str, tuple[float, float]]]:
+    complete = {"_HRI_COMPLETE": "bash_complete", "COMP_WORDS": "hri re", "COMP_CWORD": "1"}
+    complete_opt = {"_HRI_COMPLETE": "bash_complete", "COMP_WORDS": "hri replay --",
+                    "COMP_CWORD": "2"}
+    cases: list[tuple[str, list[str], dict[str, str] | None]] = [
+        ('python -c "pass"', [sys.executable, "-c", "pass"], None),
+        ('python -c "import click" (peer)', [sys.executable, "-c", "import click"], None),
+        ("hri --version", [HRI, "--version"], None),
+        ("hri --help", [HRI, "--help"], None),
+        ("TAB: hri re<TAB>", [HRI], complete),
+        ("TAB: hri replay --<TAB>", [HRI], complete_opt),
+        ("python -m hri_tools --version", [sys.executable, "-m", "hri_tools", "--version"],
+         None),
+        ("hri info fixtures/static_obstacles.mcap", [HRI, "info", str(INFO_LOG)], None),
+    ]
+    from cli.main import COMMANDS
+
+    if not smoke:
+        cases += [(f"hri {name} --help", [HRI, name, "--help"], None) for name in COMMANDS]
+    return [(label, fastest(argv, repeat, env)) for label, argv, env in cases]
+
+
+def first_runs(out: Path, smoke: bool) -> list[tuple[str, float, int]]:
+    """The replay warm-up, then the main job twice, each a fresh process on one fresh
+    kernel cache (``NUMBA_CACHE_DIR``, empty at the start: the cache of a new
+    set-up): (label, wall s, kernels compiled); ``smoke``: none (tests/cli/test_warmup.py
+    checks the warm-up)."""
+    if smoke:
+        return []
+    env = {"NUMBA_CACHE_DIR": str(out / "numba-cache")}
+    probes = [("python -m cli.warmup --step replay (empty cache)",
+               ["warmup", "--step", "replay"])]
+    probes += [(label, ["replay", str(LOG), "--compare", "-o", str(out / f"first{k}")])
+               for k, label in enumerate(("main job, first run after set-up",
+                                          "main job, second run"))]
+    rows = []
+    for label, args in probes:
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-m", "cli.compiling", *args], capture_output=True,
+                           text=True, cwd=ROOT, timeout=1800, env={**os.environ, **env})
+        dt = time.perf_counter() - t0
+        if r.returncode != 0:
+            raise SystemExit(r.stderr)
+        got = json.loads(r.stdout.strip().splitlines()[-1])
+        if got["code"] != 0:
+            raise SystemExit(f"{label}: exit {got['code']}\n{r.stderr}")
+        rows.append((label, dt, len(got["compiled"])))
+    return rows
+
+
+def end_to_end(out: Path, repeat: int, smoke: bool) -> dict[str, float]:
+    from hri_tools.replay.run import ReplayOptions, replay_log
+
+    end = 1.5 if smoke else None
+    replay_log(LOG, options=ReplayOptions(end=0.2))  # load the compiled kernels
+    loops, truth_off = [], []
+    for _ in range(repeat):
+        for truth, into in ((True, loops), (False, truth_off)):
+            t0, c0 = time.perf_counter(), time.process_time()
+            for avoidance in (True, False):
+                replay_log(LOG, options=ReplayOptions(avoidance=avoidance, end=end,
+                                                      ground_truth=truth))
+            into.append((time.perf_counter() - t0, time.process_time() - c0))
+    extra = ["--end", "1.5"] if smoke else []
+    cmd = fastest([HRI, "replay", str(LOG), "--compare", "-o", str(out / "e2e"), "--force",
+                   *extra], repeat)
+    return {"loops": min(loops), "loops_no_truth": min(truth_off), "command": cmd}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--smoke", action="store_true")
+    ap.add_argument("--repeat", type=int, default=5, help="runs per case (fastest kept)")
+    args = ap.parse_args()
+    repeat = 1 if args.smoke else max(1, args.repeat)
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+          f"{platform.python_version()}; fastest of {repeat} run(s)")
+    rows = startup(repeat, args.smoke)
+    peer, peer_cpu = dict(rows)['python -c "import click" (peer)']
+    print("\n| command line | wall s | × import click | CPU s | × import click (CPU) |\n"
+          "| --- | ---: | ---: | ---: | ---: |")
+    for label, (s, c) in rows:
+        print(f"| {label} | {s:.3f} | {s / peer:.1f} | {c:.3f} | {c / peer_cpu:.1f} |")
+    with tempfile.TemporaryDirectory() as tmp:
+        first = first_runs(Path(tmp), args.smoke)
+        if first:
+            print("\n| first run after set-up | wall s | kernels compiled |\n"
+                  "| --- | ---: | ---: |")
+        for label, s, n in first:
+            print(f"| {label} | {s:.2f} | {n} |")
+        e = end_to_end(Path(tmp), repeat, args.smoke)
+    (lw, lc), (nw, nc), (cw, cc) = e["loops"], e["loops_no_truth"], e["command"]
+    print("\n| main job, end to end | wall s | × its loops | CPU s | × its loops (CPU) |\n"
+          "| --- | ---: | ---: | ---: | ---: |")
+    print(f"| two replay loops, in-process (peer) | {lw:.2f} | 1.00 | {lc:.2f} | 1.00 |")
+    print(f"| two replay loops, no ground truth | {nw:.2f} | {nw / lw:.2f} | {nc:.2f} | "
+          f"{nc / lc:.2f} |")
+    print(f"| hri replay ... --compare -o DIR (whole command) | {cw:.2f} | {cw / lw:.2f} | "
+          f"{cc:.2f} | {cc / lc:.2f} |")
+    print(f"\nground truth costs the loop {lw / nw:.2f}× wall, {lc / nc:.2f}× CPU (goal ≤ 1.2); "
+          f"the whole command is {cw / lw:.2f}× its loops wall, {cc / lc:.2f}× CPU (goal ≤ 1.5)")
+
+
+if __name__ == "__main__":
+    main()

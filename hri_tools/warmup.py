@@ -1,0 +1,156 @@
+"""Warm numba's kernel cache: run every kernel signature the commands use, once.
+
+numba compiles a kernel the first time it is called with a new signature and keeps
+the machine code in its on-disk cache (``cache=True``, ``__pycache__`` beside the
+source, or ``NUMBA_CACHE_DIR``); the next process loads it in milliseconds.
+``scripts/setup.sh`` runs ``python -m cli.warmup`` (the front end of :func:`warm_up`:
+it prints the steps) after an install or a change of the code, so that the first
+command after set-up runs as fast as the second instead of compiling for minutes
+behind a frozen progress bar. With an empty cache the warm-up takes about 3 CPU
+minutes, almost all of it compiling: 3 to 6 minutes on the 2-core machine when idle,
+more when other jobs share it (docs/benchmarks.md).
+
+Each step runs a command's library path on a bundled fixture (the repository's
+``fixtures/``) with the same array types as the command, so that it compiles exactly
+the signatures the command will ask for: the README's main job on the whole of
+exp1, the other variants on a window of it with obstacles in view (a replay without
+obstacle points skips the kernels that only run on obstacles; the warm-up checks it
+saw some). ``tests/cli/test_warmup.py`` checks that the main job asks for no
+signature the warm-up did not compile.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from hri_tools.errors import HriError, InputError
+
+#: The repository's fixtures (the warm-up runs from a checkout, as scripts/setup.sh does).
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
+#: A window of exp1 (s from its first joint state) with obstacle points in every frame.
+OBSTACLE_WINDOW = (2.5, 3.5)
+
+
+class WarmupError(HriError):
+    """The warm-up did not exercise what it must (its fixture changed)."""
+
+
+def _fixture(fixtures: Path, name: str) -> str:
+    path = fixtures / name
+    if not path.is_file():
+        raise InputError(f"{path}: fixture missing (the warm-up runs the commands on it)")
+    return str(path)
+
+
+def _check_obstacles(summary: dict[str, Any], step: str) -> None:
+    """Fail loudly if a warm-up replay saw no obstacle point: the kernels that only
+    run on obstacles (neighbour counts, the logged robot's removal, the repulsion)
+    would then compile on the user's first run."""
+    blind = [name for name, run in summary["runs"].items()
+             if run["min_link_clearance"] is None]
+    if blind:
+        raise WarmupError(f"{summary['log']}: the warm-up's {step} replay ({', '.join(blind)}) "
+                          "saw no obstacle point: its window misses the obstacles, so "
+                          "their kernels would compile on the first real run")
+
+
+def warm_replay(fixtures: Path, out: Path) -> None:
+    """``hri replay`` (the README's main job) on the whole log, ``--compare methods``,
+    the plant modes on a window with obstacles."""
+    from hri_tools.config import Config
+    from hri_tools.replay.report import ReplayJob, run_job
+    from hri_tools.replay.run import ReplayOptions
+
+    config = Config()
+    log = _fixture(fixtures, "exp1_closed_loop.mcap")
+    # the main job itself, whole log (in exp1 obstacle points appear from 2.4 s on),
+    # with replay.mcap; the figures compile nothing (matplotlib)
+    _check_obstacles(run_job(ReplayJob(log, str(out / "replay"), config, ReplayOptions(),
+                                       "avoidance", figures=False, mcap=True)), "main job")
+    window = ReplayOptions(start=OBSTACLE_WINDOW[0], end=OBSTACLE_WINDOW[1])
+    _check_obstacles(run_job(ReplayJob(log, str(out / "methods"), config, window, "methods",
+                                       figures=False, mcap=False)), "--compare methods")
+    for plant in ("kinematic", "inner_loop"):
+        options = dataclasses.replace(window, plant_mode=plant, task="regulation")
+        _check_obstacles(run_job(ReplayJob(log, str(out / plant), config, options, None,
+                                           figures=False, mcap=False)), f"--plant {plant}")
+
+
+def warm_record(fixtures: Path, out: Path) -> None:
+    """``hri record``, scripted and with ``--controller``."""
+    from hri_tools.config import Config
+    from hri_tools.replay.closed_loop import record_closed_loop
+    from hri_tools.sim.record import record
+
+    config = Config()
+    record("exp3", out / "scripted.mcap", duration=0.2, config=config)
+    record_closed_loop("exp1", out / "closed.mcap", config=config, duration=0.2)
+
+
+def warm_simulate(fixtures: Path, out: Path) -> None:
+    """``hri simulate`` (Table 3.1) with and without avoidance."""
+    from hri_tools.config import Config
+    from hri_tools.replay.sim_report import simulate
+
+    simulate("sim1", out / "sim1", mode="compare", config=Config(), duration=0.05,
+             figures=False)
+
+
+def warm_filter(fixtures: Path, out: Path) -> None:
+    """``hri filter`` with each method on a few frames."""
+    import itertools
+
+    from hri_tools.config import Config
+    from hri_tools.filtering.logrun import filter_frames, log_extrinsics, log_frames
+    from hri_tools.filtering.pipeline import RobotFilter
+    from hri_tools.filtering.shapes import METHODS
+    from hri_tools.logs import LogReader
+    from hri_tools.robot import load_robot
+
+    config = Config()
+    model = load_robot(config.robot)
+    with LogReader(_fixture(fixtures, "operator_approach.mcap")) as reader:
+        ext = log_extrinsics(reader)
+        camera = reader.image_camera().camera
+        for method in METHODS:
+            filt = RobotFilter.from_config(model, config, method)
+            frames = itertools.islice(log_frames(reader, model, ext, with_labels=True), 2)
+            for _ in filter_frames(frames, filt, camera, reuse=True):
+                pass
+
+
+def warm_logs(fixtures: Path, out: Path) -> None:
+    """``hri info`` and ``hri doctor``."""
+    from hri_tools.logs.doctor import doctor
+    from hri_tools.logs.info import log_info
+
+    log = _fixture(fixtures, "operator_approach.mcap")
+    log_info(log)
+    doctor(log)
+
+
+#: The steps, in the order they run.
+STEPS: dict[str, Callable[[Path, Path], None]] = {
+    "replay": warm_replay,
+    "record": warm_record,
+    "simulate": warm_simulate,
+    "filter": warm_filter,
+    "logs": warm_logs,
+}
+
+
+def warm_up(*, fixtures: Path = FIXTURES, steps: tuple[str, ...] = tuple(STEPS),
+            on_step: Callable[[int, int, str], None] | None = None) -> None:
+    """Run ``steps`` on ``fixtures``, writing into a temporary folder that is removed;
+    ``on_step(i, n, name)`` is called before step ``i`` (1-based) of ``n``."""
+    with tempfile.TemporaryDirectory(prefix="hri-warmup-") as tmp:
+        for i, name in enumerate(steps, 1):
+            if on_step is not None:
+                on_step(i, len(steps), name)
+            out = Path(tmp) / name
+            out.mkdir()
+            STEPS[name](fixtures, out)
