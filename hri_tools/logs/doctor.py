@@ -15,6 +15,7 @@ that topic.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -41,7 +42,7 @@ from hri_tools.logs.scan import ChunkEvent, ScanEnd, scan
 from hri_tools.logs.validate import BadValueError
 
 #: checks whose failure means the log holds values the other commands refuse (exit 2)
-VALUE_CHECKS = ("values",)
+VALUE_CHECKS = ("values", "joint values (URDF)")
 
 
 @dataclass
@@ -112,6 +113,8 @@ class TopicFindings:
     encodings: set[str] = field(default_factory=set)
     sizes: set[tuple[int, int]] = field(default_factory=set)
     names: set[tuple[str, ...]] = field(default_factory=set)
+    q_min: dict[str, float] = field(default_factory=dict)  # per joint name, rad or m
+    q_max: dict[str, float] = field(default_factory=dict)
 
     def sorted_stamps(self) -> list[int]:
         """Header stamps in log-time order (every channel merged)."""
@@ -211,6 +214,12 @@ def doctor(path: str | Path, progress: Callable[[int, int], None] | None = None,
             t.sizes.add((msg.width, msg.height))
         elif t.type == sch.JOINT_STATE:
             t.names.add(msg.names)
+            for name, v in zip(msg.names, msg.position, strict=False):
+                v = float(v)
+                if v < t.q_min.get(name, math.inf):
+                    t.q_min[name] = v
+                if v > t.q_max.get(name, -math.inf):
+                    t.q_max[name] = v
 
     if layout is not None:
         for ch in layout.channels.values():

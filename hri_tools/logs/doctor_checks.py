@@ -4,7 +4,7 @@ checks out; :mod:`doctor` runs the pass)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from mcap.records import Metadata
@@ -119,11 +119,13 @@ def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tole
     on both sides."""
     js = [t for t in by_topic.values() if t.type == sch.JOINT_STATE]
     urdf: list[str] = []
+    model = None
     if js:
         try:
-            from hri_tools.robot import joint_names
+            from hri_tools.robot import load_robot
 
-            urdf = list(joint_names())
+            model = load_robot()
+            urdf = list(model.joint_names)
         except Exception as exc:  # the robot model is optional: say it was not compared
             report.add("joint names (URDF)", WARNED, "not compared with the URDF: robot "
                        f"model unavailable ({type(exc).__name__}: {str(exc)[:80]})")
@@ -141,6 +143,8 @@ def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tole
         else:
             report.add(f"joint names {name}", PASSED, f"{len(names)} joints, same in every "
                        "message")
+        if model is not None and set(urdf) <= set(names):
+            _joint_bounds_check(report, t, model)
     depth = by_topic.get(sch.DEPTH_TOPIC)
     joints = by_topic.get(sch.JOINT_STATES_TOPIC)
     if depth is None or not depth.stamps:
@@ -158,6 +162,24 @@ def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tole
                    f"state within {tol} on both sides (reported unmatched)")
     else:
         report.add("joint coverage", PASSED, f"every depth frame has joint states within {tol}")
+
+
+def _joint_bounds_check(report: DoctorReport, t: TopicFindings, model: Any) -> None:
+    """Fail ``joint values (URDF)`` when a logged joint value lies beyond the sane bound
+    of the URDF limits that ``hri filter`` and ``hri replay`` refuse
+    (:func:`hri_tools.robot.limits.sane_bounds`)."""
+    from hri_tools.robot.limits import sane_bounds
+
+    lo, hi = sane_bounds(model.lower, model.upper)
+    for i, joint in enumerate(model.joint_names):
+        qmin, qmax = t.q_min.get(joint, 0.0), t.q_max.get(joint, 0.0)
+        if qmin < lo[i] or qmax > hi[i]:
+            value, bound = (qmin, lo[i]) if qmin < lo[i] else (qmax, hi[i])
+            report.add("joint values (URDF)", FAILED, f"{t.topic}: joint {joint} = "
+                       f"{value:.6g} is beyond the URDF limits (accepted up to {bound:.6g})")
+            return
+    report.add("joint values (URDF)", PASSED, f"{t.topic}: every joint within the URDF "
+               "limits' sane bound")
 
 
 def metadata_check(report: DoctorReport, metadata: list[Metadata]) -> None:

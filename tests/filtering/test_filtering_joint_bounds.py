@@ -1,5 +1,6 @@
 """A log whose joint values lie far beyond the URDF limits (but under the reader's
-absolute bound) is refused by ``hri filter`` and ``hri replay`` with one line (issue 14).
+absolute bound) is refused by ``hri filter`` and ``hri replay`` with one line, and
+``hri doctor`` fails it the same way, exit 2 (issue 14).
 The log is written with the official mcap writer and rosbags' serializer."""
 
 from __future__ import annotations
@@ -69,3 +70,13 @@ def test_far_joint_values_are_refused(hri_cli, tmp_path, far_joint_log, command)
     assert str(log) in lines[0] and joint in lines[0] and "URDF limits" in lines[0]
     assert log.read_bytes() == before
     assert not (tmp_path / "out").exists()
+
+
+def test_doctor_fails_far_joint_values_as_bad_values(hri_cli, far_joint_log):  # type: ignore[no-untyped-def]
+    log, joint = far_joint_log
+    code, _out, err = hri_cli("doctor", str(log))
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert len(lines) == 1 and "joint values (URDF)" in lines[0] and joint in lines[0]
+    code, _out, err = hri_cli("doctor", str(FIXTURES / "static_obstacles.mcap"))
+    assert code == 0, err  # the unmodified log passes the same check
