@@ -2,22 +2,26 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 import pytest
 
 from hri_tools.robot import RobotModel, load_robot
 
+_SESSION_SIGNALS = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
 
 @pytest.fixture(autouse=True)
 def _signal_handlers_restored():
-    """Each test leaves SIGINT and SIGTERM as it found them: ``cli.common.run(hri)``
-    without args takes the console-script path, which ignores both once the command has
-    ended; in-process, that would leave the rest of the session deaf to Ctrl-C."""
-    import signal
-
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    """Each test starts and ends with SIGINT and SIGTERM as the session began:
+    ``cli.common.run(hri)`` without args takes the console-script path, which ignores
+    both once the command has ended; in-process (a test or a module fixture), that would
+    leave the rest of the session deaf to Ctrl-C."""
+    for sig, handler in _SESSION_SIGNALS.items():
+        signal.signal(sig, handler)
     yield
-    for sig, handler in saved.items():
+    for sig, handler in _SESSION_SIGNALS.items():
         signal.signal(sig, handler)
 
 

@@ -225,8 +225,11 @@ def test_the_in_process_runner_leaves_the_signal_handlers_as_they_were(hri_cli):
     which restores SIGINT and SIGTERM (the console-script path ignores them after
     the command, which would leave the rest of the session deaf to Ctrl-C)."""
     signals = (signal.SIGINT, signal.SIGTERM)
+    # start from the handlers of an interactive session, whatever this one inherited (a
+    # background job, as some CI shells start it, begins with SIGINT ignored)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     before = {s: signal.getsignal(s) for s in signals}
-    assert signal.SIG_IGN not in before.values()
     code, out, _ = hri_cli("--version")
     assert code == 0 and out.startswith("hri ")
     code, _, err = hri_cli("no-such-command")
