@@ -1,10 +1,23 @@
-"""``python -m hri_tools``: the ``hri`` console script.
+"""``python -m hri_tools``: the distribution's ``hri`` console script.
 
-The one place the library reaches the click front end (``cli``); it is the
-program's entry point, not library code, and tests/test_style.py allows it by name.
+The library does not import the click front end: it loads whatever the installed
+distribution registers as its ``hri`` console script (``[project.scripts]`` in
+pyproject.toml) and runs it.
 """
 
-from cli.main import main
+from __future__ import annotations
+
+import sys
+from importlib.metadata import entry_points
+
+
+def main() -> None:
+    """Run the ``hri`` console script of the installed distribution."""
+    found = entry_points(group="console_scripts", name="hri")
+    if not found:
+        sys.exit("hri: error: no 'hri' console script installed (run scripts/setup.sh)")
+    next(iter(found)).load()()
+
 
 if __name__ == "__main__":
     main()

@@ -10,11 +10,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The library's one module allowed to import the CLI: ``python -m hri_tools`` is the
-#: program's entry point, not library code.
-ENTRY_POINT = ROOT / "hri_tools" / "__main__.py"
-
-
 def test_ruff_clean():
     r = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", str(ROOT)],
                        capture_output=True, text=True)
@@ -56,8 +51,6 @@ def test_library_never_prints_nor_imports_cli():
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
                     and node.func.id == "print":
                 bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: print(")
-        if path == ENTRY_POINT:
-            continue
         for n, module in _imports(path):
             if module == "cli" or module.startswith("cli."):
                 bad.append(f"{path.relative_to(ROOT)}:{n}: imports {module}")
