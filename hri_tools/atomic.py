@@ -56,7 +56,7 @@ def interrupted_message(partials: Sequence[Path]) -> str:
     from hri_tools.logs.writer import PARTIAL_SUFFIX
 
     if not partials:
-        return "interrupted; no output written"
+        return "interrupted; no partial output kept (an output is either complete or absent)"
     parts = []
     for p in partials:
         if p.is_dir():

@@ -169,7 +169,7 @@ def test_interrupt_leaves_an_older_file_alone(tmp_path):
     with pytest.raises(atomic.OutputInterrupted) as info, atomic.interrupted_output([target]):
         raise KeyboardInterrupt
     assert target.read_bytes() == b"an earlier log"
-    assert info.value.partials == [] and "no output written" in str(info.value)
+    assert info.value.partials == [] and "no partial output kept" in str(info.value)
 
 
 def _umask() -> int:

@@ -69,16 +69,20 @@ def _check_partial(hri, partial: Path, err: str, tmp: Path) -> None:
 
 
 def _check_outcome(code: int, err: str, sig: int, final: Path) -> int:
-    """Check one interrupted run; returns 0 when the signal came after the command's
-    end (exit 0, or killed by it while the interpreter shut down: the output is
-    whole and checked by the caller)."""
+    """Check one interrupted run; returns 0 when the signal came after the output was
+    complete (exit 0; killed by it while the interpreter shut down; or exit 130 after
+    the final rename, saying no partial was kept): the caller checks the output whole."""
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert "Traceback" not in err, err
     if code == 0 or (code == -sig and not lines and final.exists()):
         return 0
     assert code == 130, (code, sig, err)
     assert len(lines) == 1 and lines[0].startswith("hri: interrupted"), err
-    assert not final.exists(), f"{final} exists after an interrupt"
+    if final.exists():
+        # the signal came after the output's final rename, before the command returned:
+        # the output is whole (the caller checks it) and no partial was kept
+        assert "no partial output kept" in lines[0], err
+        return 0
     return code
 
 
