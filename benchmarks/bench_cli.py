@@ -1,7 +1,7 @@
 """The command line: start-up per command, the first run after set-up, and the README's
 main job end to end against its replay loops.
 
-Usage: .venv/bin/python benchmarks/bench_cli.py [--smoke] [--repeat N]
+Usage: .venv/bin/python benchmarks/bench_cli.py [--smoke] [--repeat N] [--end-to-end-only]
 
 Start-up: each command line runs ``--repeat`` times (default 5) as a fresh process
 (the console script ``.venv/bin/hri``); the fastest wall time is reported (as
@@ -17,8 +17,15 @@ scripts/setup.sh runs), then the main job (``hri replay fixtures/exp1_closed_loo
 End to end: the main job's wall time (a fresh process, outputs included) against
 its two replay loops (``replay_log`` with and without avoidance) run in-process
 after a first run that loads the kernels, and the loop with and without the
-ground-truth distances. ``--smoke``: one run each, the first 1.5 s of the log, no
-per-command ``--help`` rows, no first runs.
+ground-truth distances; the command again without the figures and without any
+output file but ``metrics.json`` (what the outputs cost), and
+the job in-process (``run_job``) with its figures drawn in the caller or by the
+figure workers. The CPU time of a command
+(user + system) counts its figure workers (children it waits for). Runs are
+interleaved (loops, then each command line, ``--repeat`` times) so that a load
+change on the shared machine moves every row alike. ``--end-to-end-only``: this
+table alone. ``--smoke``: one run each, the first 1.5 s of the log, no per-command
+``--help`` rows, no first runs.
 """
 
 from __future__ import annotations
@@ -117,57 +124,89 @@ def first_runs(out: Path, smoke: bool) -> list[tuple[str, float, int]]:
     return rows
 
 
-def end_to_end(out: Path, repeat: int, smoke: bool) -> dict[str, float]:
+#: The main job's command lines: label, extra arguments.
+COMMANDS = (("hri replay ... --compare -o DIR (whole command)", ()),
+            ("the same, --no-figures", ("--no-figures",)),
+            ("the same, --no-figures --no-mcap", ("--no-figures", "--no-mcap")))
+
+#: The in-process job (``run_job``, outputs included), figures drawn in the caller
+#: one at a time (as before issue 16's workers) or by the figure workers.
+JOBS = {False: "run_job in-process, figures drawn in the caller",
+        True: "run_job in-process, figure workers (the command, a core free)"}
+
+
+def end_to_end(out: Path, repeat: int, smoke: bool
+               ) -> tuple[dict[str, tuple[float, float]], dict[str, tuple[float, float]]]:
+    """(the loops: (wall s, CPU s) with and without ground truth, the fastest of
+    ``repeat``; each of :data:`COMMANDS`: the same), runs interleaved."""
+    from hri_tools.config import load as load_config
+    from hri_tools.replay.report import ReplayJob, run_job
     from hri_tools.replay.run import ReplayOptions, replay_log
 
     end = 1.5 if smoke else None
     replay_log(LOG, options=ReplayOptions(end=0.2))  # load the compiled kernels
-    loops, truth_off = [], []
+    loops: dict[str, list[tuple[float, float]]] = {"truth": [], "no_truth": []}
+    cmds: dict[str, list[tuple[float, float]]] = {label: [] for label, _ in COMMANDS}
+    cmds |= {label: [] for label in JOBS.values()}
+    config = load_config(None)
+    extra = ["--end", "1.5"] if smoke else []
     for _ in range(repeat):
-        for truth, into in ((True, loops), (False, truth_off)):
+        for truth, key in ((True, "truth"), (False, "no_truth")):
             t0, c0 = time.perf_counter(), time.process_time()
             for avoidance in (True, False):
                 replay_log(LOG, options=ReplayOptions(avoidance=avoidance, end=end,
                                                       ground_truth=truth))
-            into.append((time.perf_counter() - t0, time.process_time() - c0))
-    extra = ["--end", "1.5"] if smoke else []
-    cmd = fastest([HRI, "replay", str(LOG), "--compare", "-o", str(out / "e2e"), "--force",
-                   *extra], repeat)
-    return {"loops": min(loops), "loops_no_truth": min(truth_off), "command": cmd}
+            loops[key].append((time.perf_counter() - t0, time.process_time() - c0))
+        for workers in (False, True):
+            c0, t0 = _child_cpu() + time.process_time(), time.perf_counter()
+            run_job(ReplayJob(str(LOG), str(out / "job"), config, ReplayOptions(end=end),
+                              "avoidance"), workers=workers)
+            cmds[JOBS[workers]].append((time.perf_counter() - t0,
+                                        _child_cpu() + time.process_time() - c0))
+        for label, args in COMMANDS:
+            cmds[label].append(run_timed([HRI, "replay", str(LOG), "--compare", "-o",
+                                          str(out / "e2e"), "--force", *args, *extra]))
+    return ({k: min(v) for k, v in loops.items()}, {k: min(v) for k, v in cmds.items()})
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--smoke", action="store_true")
     ap.add_argument("--repeat", type=int, default=5, help="runs per case (fastest kept)")
+    ap.add_argument("--end-to-end-only", action="store_true",
+                    help="only the main job against its loops (no start-up, no first runs)")
     args = ap.parse_args()
     repeat = 1 if args.smoke else max(1, args.repeat)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}; fastest of {repeat} run(s)")
-    rows = startup(repeat, args.smoke)
-    peer, peer_cpu = dict(rows)['python -c "import click" (peer)']
-    print("\n| command line | wall s | × import click | CPU s | × import click (CPU) |\n"
-          "| --- | ---: | ---: | ---: | ---: |")
-    for label, (s, c) in rows:
-        print(f"| {label} | {s:.3f} | {s / peer:.1f} | {c:.3f} | {c / peer_cpu:.1f} |")
+          f"{platform.python_version()}; fastest of {repeat} run(s); load average "
+          f"{os.getloadavg()[0]:.1f} at the start")
+    if not args.end_to_end_only:
+        rows = startup(repeat, args.smoke)
+        peer, peer_cpu = dict(rows)['python -c "import click" (peer)']
+        print("\n| command line | wall s | × import click | CPU s | × import click (CPU) |\n"
+              "| --- | ---: | ---: | ---: | ---: |")
+        for label, (s, c) in rows:
+            print(f"| {label} | {s:.3f} | {s / peer:.1f} | {c:.3f} | {c / peer_cpu:.1f} |")
     with tempfile.TemporaryDirectory() as tmp:
-        first = first_runs(Path(tmp), args.smoke)
+        first = [] if args.end_to_end_only else first_runs(Path(tmp), args.smoke)
         if first:
             print("\n| first run after set-up | wall s | kernels compiled |\n"
                   "| --- | ---: | ---: |")
         for label, s, n in first:
             print(f"| {label} | {s:.2f} | {n} |")
-        e = end_to_end(Path(tmp), repeat, args.smoke)
-    (lw, lc), (nw, nc), (cw, cc) = e["loops"], e["loops_no_truth"], e["command"]
+        loops, cmds = end_to_end(Path(tmp), repeat, args.smoke)
+    (lw, lc), (nw, nc) = loops["truth"], loops["no_truth"]
     print("\n| main job, end to end | wall s | × its loops | CPU s | × its loops (CPU) |\n"
           "| --- | ---: | ---: | ---: | ---: |")
     print(f"| two replay loops, in-process (peer) | {lw:.2f} | 1.00 | {lc:.2f} | 1.00 |")
     print(f"| two replay loops, no ground truth | {nw:.2f} | {nw / lw:.2f} | {nc:.2f} | "
           f"{nc / lc:.2f} |")
-    print(f"| hri replay ... --compare -o DIR (whole command) | {cw:.2f} | {cw / lw:.2f} | "
-          f"{cc:.2f} | {cc / lc:.2f} |")
+    for label, (cw, cc) in cmds.items():
+        print(f"| {label} | {cw:.2f} | {cw / lw:.2f} | {cc:.2f} | {cc / lc:.2f} |")
+    cw, cc = cmds[COMMANDS[0][0]]
     print(f"\nground truth costs the loop {lw / nw:.2f}× wall, {lc / nc:.2f}× CPU (goal ≤ 1.2); "
-          f"the whole command is {cw / lw:.2f}× its loops wall, {cc / lc:.2f}× CPU (goal ≤ 1.5)")
+          f"the whole command is {cw / lw:.2f}× its loops wall, {cc / lc:.2f}× CPU (goal ≤ 1.5); "
+          f"load average {os.getloadavg()[0]:.1f} at the end")
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from cli.common import (
     parse_floats,
     writes_outputs,
 )
+from cli.topic_options import topic_options
 from hri_tools import config as cfg
 
 if TYPE_CHECKING:
@@ -231,8 +232,6 @@ def _load_log(log: str, c: cfg.Config, opt: LogOptions, as_json: bool) -> LogObs
 @click.option("--depth-from", type=click.Choice(["area", "depth"]), default=None,
               help="Logs: target depth from its area or the depth image (default: depth "
                    "when a depth image is logged).")
-@click.option("--rgb-topic", default=RGB_TOPIC, show_default=True,
-              help="Logs: RGB image topic (its camera_info sibling gives the intrinsics).")
 @click.option("--use-detections", is_flag=True,
               help=f"Logs: use the logged {TARGET_TOPIC} detections even when RGB images "
                    "are logged.")
@@ -247,13 +246,15 @@ def _load_log(log: str, c: cfg.Config, opt: LogOptions, as_json: bool) -> LogObs
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG (residuals per observation, or protocol errors).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of tables.")
+@topic_options(rgb=True)
 def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int, points: int,
               noise: float, obs_path: str | None, output: str | None, solver: str,
               newton_start: str | None, beta: float, iterations: int, area_model: str,
               reference_area: float | None, reference_depth: float | None,
-              depth_from: str | None, rgb_topic: str, use_detections: bool,
+              depth_from: str | None, use_detections: bool,
               tolerance_ms: float, sync_ms: float, save_observations: str | None,
-              config_path: str | None, plot: str | None, as_json: bool) -> None:
+              config_path: str | None, plot: str | None, as_json: bool,
+              topics: dict[str, Any]) -> None:
     """Estimate the camera pose T_bc and the depth sensor pose T_bd = T_bc T_cd.
 
     Give exactly one of LOG (an MCAP calibration log), --observations FILE or
@@ -268,6 +269,7 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
     from hri_tools.calibration.log_source import LogOptions
     from hri_tools.calibration.observations import load_observations, save_observations_csv
     from hri_tools.calibration.solvers import solve
+    from hri_tools.frames.topics import topics_from_config
     from hri_tools.robot import load_robot
 
     sources = [s for s in (log, obs_path, protocol_name) if s]
@@ -300,7 +302,10 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
     lo: LogObservations | None = None
     T_cd = ext_mod.t_cd_from_offset(c.sensor.t_cd)
     if log:
-        opt = LogOptions(rgb_topic=rgb_topic, use_detections=use_detections,
+        tp = topics_from_config(c.topics).overridden(**topics)
+        opt = LogOptions(rgb_topic=tp.rgb, depth_topic=tp.depth, joints_topic=tp.joints,
+                         rgb_info_topic=tp.rgb_info, depth_info_topic=tp.depth_info,
+                         depth_scale=tp.depth_scale, use_detections=use_detections,
                          depth_from=depth_from, area_model=area_model, reference=reference,
                          tolerance_ns=round(tolerance_ms * 1e6),
                          depth_sync_ns=round(sync_ms * 1e6),

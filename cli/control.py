@@ -10,6 +10,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from cli.common import POSITIVE, console, emit_json, err_console, writes_outputs
+from cli.replay import FIGURE_FORMATS
 from hri_tools import config as cfg
 
 
@@ -33,6 +34,8 @@ def _fmt(v: object, unit: str = "", digits: int = 3) -> str:
 @click.option("--duration", type=POSITIVE, default=None,
               help="Simulated seconds (default: the scenario's duration).")
 @click.option("--no-figures", "no_figures", is_flag=True, help="Write metrics.json only.")
+@click.option("--figure-format", type=click.Choice(FIGURE_FORMATS), default="png",
+              show_default=True, help="Figures as PNG (200 dpi), SVG or PDF.")
 @click.option("--plant", type=click.Choice(["inner_loop", "pybullet", "kinematic"]),
               default=None,
               help="inner_loop (default): the joint velocity loop in closed form; pybullet: "
@@ -42,7 +45,8 @@ def _fmt(v: object, unit: str = "", digits: int = 3) -> str:
               help="YAML configuration merged over the defaults (controller, robot).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics (no time series).")
 def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str | None,
-                 duration: float | None, no_figures: bool, plant: str | None,
+                 duration: float | None, no_figures: bool, figure_format: str,
+                 plant: str | None,
                  config_path: str | None, as_json: bool, force: bool) -> None:
     """Run a Table 3.1 simulation: the controller on the simulated robot at 500 Hz.
 
@@ -75,17 +79,19 @@ def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str |
 
         with staged_folders([out_dir], force=force) as staged:
             metrics = simulate(scenario, str(staged[Path(out_dir)]), mode=mode, config=config,
-                               duration=duration, figures=not no_figures, plant=plant,
+                               duration=duration, figures=not no_figures,
+                               figure_format=figure_format, plant=plant,
                                progress=progress)
     s = summary(metrics)
     if as_json:
         emit_json(s | {"output": out_dir})
         return
-    t = Table(title=f"{s['scenario']}: {s['description']} ({s['plant']} plant)")
+    runs = list(s["runs"].values())
+    t = Table(title=f"{s['scenario']}: {s['scenario_description']} "
+                    f"({runs[0]['options']['plant']} plant)")
     t.add_column("metric")
     for label in s["runs"]:
         t.add_column(label.replace("_", " "), justify="right")
-    runs = list(s["runs"].values())
 
     def row(name: str, get) -> None:
         t.add_row(name, *[get(r) for r in runs])
@@ -93,21 +99,25 @@ def simulate_cmd(scenario: str, no_avoidance: bool, compare: bool, output: str |
     row("cycles", lambda r: str(r["cycles"]))
     row("stopped", lambda r: r["stopped"] or "no")
     row("task completed", lambda r: "yes" if r["task_completed"] else "no")
-    row("‖e_p‖ rms / max (m)", lambda r: f"{r['position_error']['rms']:.4f} / "
-        f"{r['position_error']['max']:.4f}")
-    row("‖e_o‖ final", lambda r: _fmt((r["orientation_error"] or {}).get("final"), "", 4))
+    row("‖e_p‖ rms / max (m)", lambda r: f"{_fmt(r['position_error_rms_m'], '', 4)} / "
+        f"{_fmt(r['position_error_max_m'], '', 4)}")
+    row("orientation error final (rad)", lambda r: _fmt(r["orientation_error_final_rad"], "", 4))
     row("waypoints reached", lambda r: (f"{r['waypoints']['reached']}/{r['waypoints']['count']}"
-                                        if "waypoints" in r else "—"))
-    row("min link distance η (m)", lambda r: _fmt((r["min_link_distance"] or {}).get("value")))
-    row("min EE-obstacle distance (m)", lambda r: _fmt(r["min_ee_obstacle_distance"]))
-    row("min surface distance, pybullet (m)", lambda r: _fmt(r["ground_truth_min_distance"]))
-    row("switches", lambda r: str(len(r["switches"])))
+                                        if r["waypoints"] else "—"))
+    row("min link distance η (m)", lambda r: _fmt(r["min_link_eta_m"]))
+    row("min EE-obstacle distance (m)", lambda r: _fmt(r["min_ee_obstacle_distance_m"]))
+    row("true min chain-obstacle, pybullet (m)",
+        lambda r: _fmt(r["true_min_chain_obstacle_distance_m"]))
+    row("switches", lambda r: str(r["switch_count"]))
     console.print(t)
-    if "comparison" in s and s["comparison"]["min_link_distance"]:
-        c = s["comparison"]["min_link_distance"]
-        verdict = "[green]larger[/green]" if c["larger_with_avoidance"] else "[red]not larger[/red]"
-        console.print(f"minimum link-obstacle distance with avoidance {c['avoidance']:.3f} m vs "
-                      f"{c['no_avoidance']:.3f} m without: {verdict}")
+    c = s.get("comparison")
+    if c and c["difference"]["min_link_eta_m"] is not None:
+        diff = c["difference"]["min_link_eta_m"]
+        verdict = "[green]larger[/green]" if diff > 0 else "[red]not larger[/red]"
+        console.print(f"minimum link-obstacle distance η with avoidance "
+                      f"{c['with_avoidance']['min_link_eta_m']:.3f} m vs "
+                      f"{c['without_avoidance']['min_link_eta_m']:.3f} m without "
+                      f"({1e3 * diff:+.1f} mm): {verdict}")
     for claim in s.get("claims", []):  # the row's claims (the ones against other rows:
         mark = "[green]shown[/green]" if claim["shown"] else "[red]not shown[/red]"
         console.print(f"{mark}: {claim['claim']} ({claim['detail']})")  # make_simulations.py)

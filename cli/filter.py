@@ -15,12 +15,14 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from rich.table import Table
 
 from cli.common import NON_NEGATIVE, console, emit_json, err_console, writes_outputs
+from cli.topic_options import topic_options
 from hri_tools import config as cfg
 from hri_tools.errors import InputError
 
 if TYPE_CHECKING:
     from hri_tools.filtering import RobotFilter
-    from hri_tools.filtering.logrun import Extrinsics, LogFrame
+    from hri_tools.filtering.logrun import LogFrame
+    from hri_tools.frames import FrameSource
     from hri_tools.logs import LogReader
 
 #: hri_tools.filtering.shapes.METHODS, spelled out so that ``hri filter --help`` and
@@ -39,14 +41,20 @@ def _progress(label: str, total: int, enabled: bool) -> Iterator[Callable[[Any],
         yield lambda _frame: bar.advance(task)
 
 
-def _extrinsics(reader: LogReader, path: str | None, tolerance_ns: int) -> Extrinsics:
-    from hri_tools.filtering.logrun import Extrinsics, log_extrinsics
+def _source(reader: LogReader, model: Any, c: cfg.Config, extrinsics_path: str | None,
+            opts: dict[str, Any]) -> FrameSource:
+    """The log's frames: topics from the configuration, the options over them; the
+    extrinsics file, else the log's TF tree or ground truth."""
+    from hri_tools.frames import FrameSource, file_extrinsics, topics_from_config
 
-    if path is None:
-        return log_extrinsics(reader, tolerance_ns=tolerance_ns)
-    from hri_tools.calibration import load_extrinsics
+    topics = topics_from_config(c.topics).overridden(**opts["topics"])
+    ext = None
+    if extrinsics_path is not None:
+        from hri_tools.calibration import load_extrinsics
 
-    return Extrinsics("file", str(path), T_bd=load_extrinsics(path).T_bd)
+        ext = file_extrinsics(load_extrinsics(extrinsics_path).T_bd, str(extrinsics_path))
+    return FrameSource(reader, model, topics, extrinsics=ext,
+                       tolerance_ns=opts["tolerance_ns"])
 
 
 def _filters(model: Any, c: cfg.Config, methods: tuple[str, ...], opts: dict[str, Any]
@@ -67,30 +75,36 @@ def _filters(model: Any, c: cfg.Config, methods: tuple[str, ...], opts: dict[str
             for m in methods}
 
 
-def _frames(reader: LogReader, model: Any, ext: Extrinsics, opts: dict[str, Any],
-            with_labels: bool) -> Iterator[LogFrame]:
-    from hri_tools.filtering.logrun import log_frames
-
-    start = reader.start_ns
+def _frames(src: FrameSource, opts: dict[str, Any], with_labels: bool) -> Iterator[LogFrame]:
+    start = src.reader.start_ns
     lo = None if opts["start"] is None else start + int(opts["start"] * 1e9)
     hi = None if opts["end"] is None else start + int(opts["end"] * 1e9)
-    it = log_frames(reader, model, ext, tolerance_ns=opts["tolerance_ns"], start_ns=lo,
-                    end_ns=hi, with_labels=with_labels)
+    it = src.frames(start_ns=lo, end_ns=hi, with_labels=with_labels)
     return itertools.islice(it, opts["max_frames"]) if opts["max_frames"] else it
 
 
-def _total(reader: LogReader, opts: dict[str, Any]) -> int:
-    from hri_tools.logs import schemas
-
-    n = reader.topic(schemas.DEPTH_TOPIC).count
+def _total(src: FrameSource, opts: dict[str, Any]) -> int:
+    n = src.count
     return min(n, opts["max_frames"]) if opts["max_frames"] else n
+
+
+def _lens(log: str, src: FrameSource) -> dict[str, Any]:
+    """The depth camera's lens summary (library); a one-line warning on stderr when
+    some pixels have no undistorted ray (their depth is read as no reading)."""
+    from hri_tools.geometry.distortion import lens_note, lens_summary
+
+    note = lens_note(src.camera, src.topics.depth)
+    if note:
+        err_console.print(f"hri: warning: {log}: {note}", markup=False, highlight=False,
+                          soft_wrap=True)
+    return lens_summary(src.camera)
 
 
 def _ms(ts: list[float], p: float) -> float:
     return float(np.percentile(np.asarray(ts) * 1e3, p)) if ts else float("nan")
 
 
-def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts: dict[str, Any],
+def _run_one(log: str, src: FrameSource, f: RobotFilter, opts: dict[str, Any],
              output: str | None, as_json: bool, plot: str | None) -> None:
     from hri_tools.filtering import export
     from hri_tools.filtering import labels as lab
@@ -98,7 +112,8 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
     from hri_tools.filtering.logrun import filter_frames
     from hri_tools.filtering.obstacles import drop_isolated_labels
 
-    camera = reader.image_camera().camera
+    camera, ext = src.camera, src.extrinsics
+    lens = _lens(log, src)
     suffix = Path(output).suffix.lower() if output else ""
     if output and suffix not in (".mcap", *export.CLOUD_SUFFIXES):
         raise InputError(f"{output}: output must be .mcap, .ply or .pcd")
@@ -118,13 +133,16 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
                           "2001 out of reach, 2002 out of range"}
         # Signals: the CLI's handler (cli.common), which never raises inside a finaliser;
         # the log writer's own (handle_signals) can, and then loses the interrupt.
-        writer = export.FilterLogWriter(output, camera, meta)  # type: ignore[arg-type]
+        from hri_tools.logs import LogWriter
+
+        writer = export.FilterLogWriter(LogWriter(output, meta), camera,  # type: ignore[arg-type]
+                                        model=f.model)
     with contextlib.ExitStack() as stack:
         if writer is not None:
             stack.enter_context(writer)
-        bar = stack.enter_context(_progress(f"filtering ({f.method})", _total(reader, opts),
+        bar = stack.enter_context(_progress(f"filtering ({f.method})", _total(src, opts),
                                             not as_json))
-        frames = _frames(reader, f.model, ext, opts, with_labels=True)
+        frames = _frames(src, opts, with_labels=True)
         for fr in filter_frames(frames, f, camera, reuse=writer is not None and not plot,
                                 progress=bar):
             n_frames += 1
@@ -159,7 +177,7 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
         from hri_tools.filtering.plots import shapes_figure
 
         assert chosen is not None and chosen.result is not None
-        shapes_figure(chosen.depth_mm, camera, chosen.T_bd, {f.method: (
+        shapes_figure(chosen.depth, camera, chosen.T_bd, {f.method: (
             chosen.result.shapes, chosen.result.labels)}, plot, f"{Path(log).name}, frame "
             f"{chosen.index}")
     px = camera.width * camera.height
@@ -171,10 +189,13 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
            "ms_per_frame": {"median": _ms(times, 50), "p95": _ms(times, 95)},
            "mpts_per_s": px / _ms(times, 50) / 1e3 if times else float("nan"),
            "accuracy": acc.as_dict() if scored else None, "scored_frames": scored,
-           "output": output}
+           "camera": lens, "output": output, "notes": list(src.notes)}
     if as_json:
         emit_json(out)
         return
+    for note in src.notes:
+        err_console.print(f"hri: warning: {log}: {note}", markup=False, highlight=False,
+                          soft_wrap=True)
     console.print(f"[bold]{log}[/bold]: {f.method}, λ = {f.lam}, padding {f.padding} m, "
                   f"extrinsics from {ext.detail}")
     console.print(f"{n_frames} frames: {len(times)} filtered, {sum(skipped.values())} skipped")
@@ -199,22 +220,21 @@ def _run_one(log: str, reader: LogReader, f: RobotFilter, ext: Extrinsics, opts:
         console.print(f"wrote {output}")
 
 
-def _shapes_plot(log: str, reader: LogReader, filters: dict[str, RobotFilter], ext: Extrinsics,
+def _shapes_plot(log: str, src: FrameSource, filters: dict[str, RobotFilter],
                  opts: dict[str, Any], path: str) -> None:
     from hri_tools.filtering.plots import shapes_figure
 
-    camera = reader.image_camera().camera
-    model = next(iter(filters.values())).model
+    camera = src.camera
     want = opts["frame"]
-    for fr in _frames(reader, model, ext, opts, False):
+    for fr in _frames(src, opts, False):
         if fr.skipped or (want is not None and fr.index != want):
             continue
         assert fr.q is not None and fr.T_bd is not None
         results = {}
         for m, f in filters.items():
-            res = f(fr.depth_mm, camera, fr.T_bd, fr.q)
+            res = f(fr.depth, camera, fr.T_bd, fr.q)
             results[m] = (res.shapes, res.labels)
-        shapes_figure(fr.depth_mm, camera, fr.T_bd, results, path,
+        shapes_figure(fr.depth, camera, fr.T_bd, results, path,
                       f"{Path(log).name}, frame {fr.index}: shapes (red), removed (blue), "
                       f"kept (orange)")
         return
@@ -222,15 +242,16 @@ def _shapes_plot(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
     raise InputError(f"{log}: {which} could not be filtered")
 
 
-def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], ext: Extrinsics,
+def _run_compare(log: str, src: FrameSource, filters: dict[str, RobotFilter],
                  opts: dict[str, Any], as_json: bool, plot: str | None,
                  shapes_plot: str | None) -> None:
     from hri_tools.filtering.compare import compare
 
-    camera = reader.image_camera().camera
-    with _progress("comparing", _total(reader, opts), not as_json) as bar:
-        cmp = compare(_frames(reader, next(iter(filters.values())).model, ext, opts, True),
-                      filters, camera, opts["brute_frames"], progress=bar)
+    camera, ext = src.camera, src.extrinsics
+    lens = _lens(log, src)
+    with _progress("comparing", _total(src, opts), not as_json) as bar:
+        cmp = compare(_frames(src, opts, True), filters, camera, opts["brute_frames"],
+                      progress=bar)
     rows = cmp.table()
     if plot:
         from hri_tools.filtering.plots import comparison_figure
@@ -238,11 +259,11 @@ def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
         comparison_figure(rows, plot, f"{Path(log).name}: {cmp.filtered} frames, "
                                       f"{camera.width}×{camera.height}")
     if shapes_plot:
-        _shapes_plot(log, reader, filters, ext, opts, shapes_plot)
+        _shapes_plot(log, src, filters, opts, shapes_plot)
     out = {"log": log, "extrinsics": {"source": ext.source, "detail": ext.detail},
            "frames": cmp.frames, "filtered": cmp.filtered, "skipped": sum(cmp.skipped.values()),
            "skipped_reasons": dict(cmp.skipped), "size": [camera.width, camera.height],
-           "near_m": cmp.near, "methods": rows}
+           "camera": lens, "near_m": cmp.near, "methods": rows}
     if as_json:
         emit_json(out)
         return
@@ -268,13 +289,15 @@ def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
     t = Table(title="Accuracy against the ground-truth labels",
               caption=f"near: within {cmp.near} m of a link's surface")
     for col in ("method", "robot recall %", "robot left", "precision %", "non-robot removed %",
-                "… near %"):
+                "… near %", "obstacle removed %"):
         t.add_column(col, justify="left" if col == "method" else "right")
     for r in rows:
+        n_ob = int(r.get("obstacle_points", 0))  # ground-truth obstacle pixels (label ≥ 1000)
         t.add_row(str(r["method"]), f"{100 * float(r['recall']):.3f}", str(r["robot_left"]),
                   f"{100 * float(r['precision']):.2f}",
                   f"{100 * float(r['false_removal_rate']):.3f}",
-                  f"{100 * float(r['false_removal_rate_near']):.2f}")
+                  f"{100 * float(r['false_removal_rate_near']):.2f}",
+                  f"{100 * int(r['obstacle_removed']) / n_ob:.2f}" if n_ob else "—")
     console.print(t)
     if not all(r["identical_to_brute"] for r in rows):
         err_console.print("hri: warning: the fast path differed from the brute force (≠)")
@@ -293,8 +316,8 @@ def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
               help="Configuration YAML (default: the built-in defaults).")
 @click.option("--extrinsics", "extrinsics_path", type=click.Path(dir_okay=False), default=None,
-              help="Extrinsics file from `hri calibrate` (default: the log's /tf_static, "
-                   "then its /ground_truth/camera_pose).")
+              help="Extrinsics file from `hri calibrate` (default: the TF chain from the "
+                   "robot to the depth image's frame, then /ground_truth/camera_pose).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="OUT.mcap (clouds and labels per frame) or OUT.ply / OUT.pcd (one frame).")
 @click.option("--frame", type=int, default=None,
@@ -323,6 +346,7 @@ def _run_compare(log: str, reader: LogReader, filters: dict[str, RobotFilter], e
               help="PNG: the comparison (--compare) or the shapes over a depth frame.")
 @click.option("--shapes-plot", type=click.Path(dir_okay=False), default=None,
               help="--compare: PNG of every method's shapes over one depth frame (--frame).")
+@topic_options
 def filter_cmd(log: str, method: str | None, do_compare: bool, config_path: str | None,
                extrinsics_path: str | None, output: str | None, frame: int | None,
                lam: int | None, padding: float | None, reach_margin: float | None,
@@ -330,7 +354,7 @@ def filter_cmd(log: str, method: str | None, do_compare: bool, config_path: str 
                threads: int | None,
                start: float | None, end: float | None, max_frames: int | None,
                tolerance_ms: float, brute_frames: int, as_json: bool, plot: str | None,
-               shapes_plot: str | None) -> None:
+               shapes_plot: str | None, topics: dict[str, Any]) -> None:
     """Remove the robot from LOG's depth frames: spheres, cylinders or ellipsoids (§4.3),
     with the out-of-reach crop; write clouds and labels, or compare the methods."""
     from hri_tools.filtering import METHODS
@@ -349,13 +373,13 @@ def filter_cmd(log: str, method: str | None, do_compare: bool, config_path: str 
             "no_workspace": no_workspace, "cylinder_caps": cylinder_caps, "threads": threads,
             "start": start, "end": end, "max_frames": max_frames,
             "tolerance_ns": int(tolerance_ms * 1e6), "brute_frames": brute_frames,
-            "frame": frame,
+            "frame": frame, "topics": topics,
             "neighbours": (c.filter.neighbour_radius, c.filter.min_neighbours)}
     with LogReader(log) as reader:
-        ext = _extrinsics(reader, extrinsics_path, opts["tolerance_ns"])
+        src = _source(reader, model, c, extrinsics_path, opts)
         if do_compare:
-            _run_compare(log, reader, _filters(model, c, METHODS, opts), ext, opts, as_json,
+            _run_compare(log, src, _filters(model, c, METHODS, opts), opts, as_json,
                          plot, shapes_plot)
             return
         f = _filters(model, c, (method or c.filter.method,), opts)
-        _run_one(log, reader, next(iter(f.values())), ext, opts, output, as_json, plot)
+        _run_one(log, src, next(iter(f.values())), opts, output, as_json, plot)

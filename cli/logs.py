@@ -82,6 +82,8 @@ def info(log: str, as_json: bool, plot_path: str | None) -> None:
         for c in li.cameras:
             dist = "none" if not any(c.distortion) else \
                 f"{c.distortion_model} {[round(x, 4) for x in c.distortion]}"
+            if not c.readable:
+                dist += f" (not supported: {c.refused})"
             t.add_row(c.topic, c.frame_id, f"{c.width}x{c.height}", f"{c.fx:.2f}",
                       f"{c.fy:.2f}", f"{c.cx:.2f}", f"{c.cy:.2f}", dist)
         console.print(t)
@@ -98,14 +100,18 @@ def info(log: str, as_json: bool, plot_path: str | None) -> None:
 
 
 @click.command()
-@writes_outputs(inputs=("log",), files=("recover_to",))
+@writes_outputs(inputs=("log", "config_path"), files=("recover_to",))
 @click.argument("log", type=click.Path(dir_okay=False))
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
+              help="Configuration YAML whose robot the log is of (joint names and limits "
+                   "checked against its URDF; default: the bundled DIA10 stand-in).")
 @click.option("--recover", "recover_to", type=click.Path(dir_okay=False), default=None,
               help="Rewrite every readable message into a new valid log OUT.")
 @click.option("--tolerance-ms", type=NON_NEGATIVE, default=20.0, show_default=True,
               help="Joint-state tolerance for the joint coverage check.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
-def doctor(log: str, recover_to: str | None, tolerance_ms: float, as_json: bool) -> None:
+def doctor(log: str, config_path: str | None, recover_to: str | None, tolerance_ms: float,
+           as_json: bool) -> None:
     """Structural checks of LOG, listed as passed / warned / failed.
 
     Exit 2 if the values check failed (the log holds values every other command
@@ -114,8 +120,14 @@ def doctor(log: str, recover_to: str | None, tolerance_ms: float, as_json: bool)
     from hri_tools.logs.doctor import doctor as run_doctor
     from hri_tools.logs.recover import recover
 
+    model = None
+    if config_path is not None:
+        from hri_tools import config as cfg
+        from hri_tools.robot import load_robot
+
+        model = load_robot(cfg.load(config_path).robot)
     with _progress("checking", not as_json) as cb:
-        report = run_doctor(log, cb, round(tolerance_ms * 1e6))
+        report = run_doctor(log, cb, round(tolerance_ms * 1e6), model=model)
     if recover_to:
         with _progress("recovering", not as_json) as cb:
             report.recovery = recover(log, recover_to, cb).to_dict()

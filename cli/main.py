@@ -46,6 +46,14 @@ COMMANDS: dict[str, Entry] = {
                     "What would the controller have done? Replay LOGS and write "
                     "metrics.json, the figures and replay.mcap (opens in Foxglove). Each "
                     "output folder appears complete or not at all."),
+    "view": Entry("cli.view", "view_cmd",
+                  "Serve LOG (or the replay.mcap of an `hri replay` output DIR) to "
+                  "Foxglove over its WebSocket protocol, in log-time order at --speed; "
+                  "Ctrl-C stops."),
+    "compare": Entry("cli.compare", "compare_cmd",
+                     "The differences between two runs: the metrics of two output folders "
+                     "of hri replay or hri simulate (A, B, B − A, B / A) and the settings "
+                     "that differ."),
     "record": Entry("cli.sim", "record_cmd",
                     "Run a scenario on the simulated robot and Kinect and write a log "
                     "with ground truth."),

@@ -144,8 +144,9 @@ def _fit_rows(fit) -> list[dict]:
               help="Grow every fitted cylinder all round by this (m).")
 @click.option("--max-per-link", default=3, show_default=True, type=click.IntRange(1, 8),
               help="Cylinders per link at most (more where one would be loose).")
-@click.option("--min-gain", default=0.2, show_default=True, type=CheckedFloat(0.0, 1.0),
-              help="Cut a link's cylinder in two when that saves this volume fraction.")
+@click.option("--min-gain", default=0.1, show_default=True, type=CheckedFloat(0.0, 1.0),
+              help="Cut a link's cylinder in two when that saves this fraction of its "
+                   "capsule volume π r² (ℓ + 4r/3).")
 @click.option("--seed", default=0, show_default=True, type=SEED,
               help="Seed of the coverage and volume sampling.")
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False),
@@ -185,7 +186,7 @@ def shapes(urdf: str, output: str | None, padding: float, max_per_link: int, min
     command = " ".join(["hri robot shapes", Path(urdf).name]
                        + ([f"--padding {padding:g}"] if padding else [])
                        + ([f"--max-per-link {max_per_link}"] if max_per_link != 3 else [])
-                       + ([f"--min-gain {min_gain:g}"] if min_gain != 0.2 else [])
+                       + ([f"--min-gain {min_gain:g}"] if min_gain != 0.1 else [])
                        + ([f"--seed {seed}"] if seed else []))
     if output is not None:  # validated by the configuration loader before writing
         write_text(output, checked_profile_yaml(fit, desc, command))

@@ -6,7 +6,9 @@ unknown keys, wrong types, non-finite numbers (``.inf``, ``.nan``) and
 out-of-range values raise :class:`ConfigError` naming the dotted key
 (``controller.k_p``) and the range; sizes are capped (:data:`MAX_SHAPES`,
 :data:`MAX_IMAGE_SIDE`). The file is read by :mod:`hri_tools.yaml_io` (no
-aliases, bounded depth, UTF-8).
+aliases, bounded depth, UTF-8). The generic machinery (ranges, building and
+checking a section) is :mod:`hri_tools.config_schema`; the rules across keys are
+:mod:`hri_tools.config_rules`.
 """
 
 from __future__ import annotations
@@ -14,9 +16,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
-import types
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,52 +25,24 @@ from hri_tools.config_rules import MAX_SHAPES as MAX_SHAPES
 from hri_tools.config_rules import ConfigError as ConfigError
 from hri_tools.config_rules import check_lam as check_lam
 from hri_tools.config_rules import check_whole, profile_base, profile_defaults
-from hri_tools.errors import short
+
+# re-exported (its home is config_schema): Range, MIN_VOXEL
+from hri_tools.config_schema import MIN_VOXEL as MIN_VOXEL
+from hri_tools.config_schema import POSITIVE
+from hri_tools.config_schema import Range as Range
+from hri_tools.config_schema import build as _build
+from hri_tools.config_schema import num as _f
+from hri_tools.config_schema import topic as _topic
+from hri_tools.config_schema import topic_or_sibling as _topic_or_sibling
+from hri_tools.config_schema import voxel as _voxel
+from hri_tools.logs import schemas as _sch
+
+__all__ = ["CameraConfig", "ChainConfig", "CircleConfig", "Config", "ControllerConfig",
+           "FilterConfig", "Range", "RobotConfig", "Segment", "SensorConfig", "TaskConfig",
+           "TopicsConfig", "from_dict", "load", "to_yaml"]
 
 #: Largest camera width or height (px).
 MAX_IMAGE_SIDE = 4096
-#: Smallest non-zero voxel (m): a finer grid buys nothing at the Kinect's resolution and
-#: multiplies the cloud the controller sees (the voxel keys themselves overflow only
-#: below about 2 µm over a 4 m scene; perception refuses that).
-MIN_VOXEL = 1e-3
-
-
-@dataclass(frozen=True)
-class Range:
-    """An allowed interval ``lo .. hi`` (``None``: unbounded), ends open or closed."""
-
-    lo: float | None = None
-    hi: float | None = None
-    open_lo: bool = False
-    open_hi: bool = False
-
-    def __call__(self, v: float) -> bool:
-        if self.lo is not None and (v <= self.lo if self.open_lo else v < self.lo):
-            return False
-        return not (self.hi is not None and (v >= self.hi if self.open_hi else v > self.hi))
-
-    def __str__(self) -> str:
-        parts = []
-        if self.lo is not None:
-            parts.append(f"{'>' if self.open_lo else '≥'} {self.lo:g}")
-        if self.hi is not None:
-            parts.append(f"{'<' if self.open_hi else '≤'} {self.hi:g}")
-        return "must be " + " and ".join(parts)
-
-
-_positive = Range(0.0, open_lo=True)
-_non_negative = Range(0.0)
-
-
-def _voxel(v: float) -> bool:
-    return v == 0 or MIN_VOXEL <= v <= 1.0
-
-
-_voxel.__doc__ = f"must be 0 (off) or {MIN_VOXEL:g} .. 1 m"
-
-
-def _f(default: float, check: Any = None, doc: str = "") -> Any:
-    return field(default=default, metadata={"check": check, "doc": doc})
 
 
 @dataclass(frozen=True)
@@ -82,7 +53,7 @@ class Segment:
     ``end``'s frame (both default to the frame origins, which lie on joint axes, so
     the segment is rigid with ``link``), with ``radius`` (m) around the axis. Shapes
     fitted by ``hri robot shapes`` have ``end`` = ``link`` and both points in that
-    link's frame.
+    link's frame and ``fitted`` set: their ends lie on the geometry, not on joint axes.
     """
 
     link: str
@@ -92,6 +63,9 @@ class Segment:
         "len": 3, "abs_max": 10.0, "doc": "first end, in link's frame (m)"})
     end_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0], metadata={
         "len": 3, "abs_max": 10.0, "doc": "second end, in end's frame (m)"})
+    fitted: bool = field(default=False, metadata={
+        "doc": "the cylinder holds the link's geometry end to end (hri robot shapes): "
+               "spheres are centred inside it and cylinders get no caps"})
 
 
 def _default_segments() -> dict[str, Segment]:
@@ -184,7 +158,7 @@ class FilterConfig:
 
     method: str = field(default="spheres",
                         metadata={"choices": ("spheres", "cylinders", "ellipsoids")})
-    lam: int = field(default=5, metadata={"check": _positive, "doc": "shapes per link (λ); "
+    lam: int = field(default=5, metadata={"check": POSITIVE, "doc": "shapes per link (λ); "
                                           f"λ × segments ≤ {MAX_SHAPES}"})
     padding: float = _f(0.0, Range(0.0, 1.0), "added to every link radius (m)")
     padding_per_link: dict[str, float] = field(default_factory=dict)
@@ -211,8 +185,8 @@ class FilterConfig:
 class ControllerConfig:
     """The kinematic controller (§3.5 of the method spec)."""
 
-    k_p: float = _f(50.0, _positive, "position gain K_p (1/s); K_p / rate_hz ≤ 1")
-    k_o: float = _f(0.05, _positive, "orientation gain K_o (rad/s); K_o / rate_hz ≤ 1")
+    k_p: float = _f(50.0, POSITIVE, "position gain K_p (1/s); K_p / rate_hz ≤ 1")
+    k_o: float = _f(0.05, POSITIVE, "orientation gain K_o (rad/s); K_o / rate_hz ≤ 1")
     k_lo: float = _f(0.05, Range(0.0, 1e3), "link repulsion gain k_LO")
     eta_lim: float = _f(0.6, Range(0.0, 10.0, open_lo=True),
                         "link influence distance, plus the link radius (m)")
@@ -237,6 +211,49 @@ class ControllerConfig:
 
 
 @dataclass(frozen=True)
+class CircleConfig:
+    """A circle task (§4 of the method spec) in the base frame."""
+
+    center: list[float] = field(default_factory=list, metadata={"doc": "(m), 3 values"})
+    radius: float = _f(0.1, Range(0.0, 5.0, open_lo=True), "m")
+    normal: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0],
+                                metadata={"doc": "plane normal, 3 values, not zero"})
+    period: float = _f(10.0, Range(0.0, 1e4, open_lo=True), "s per turn")
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """The replayed task when neither ``--task`` nor the log gives one (``type`` empty:
+    the regulation at the start pose); points in the base frame (m)."""
+
+    type: str = field(default="", metadata={"choices": ("", "regulation", "waypoints",
+                                                        "circle")})
+    control: str = field(default="", metadata={
+        "choices": ("", "pose", "position"),
+        "doc": "empty: the type's (position for waypoints, else pose)"})
+    avoidance: list[str] = field(default_factory=lambda: ["links", "ee"],
+                                 metadata={"doc": "repulsive fields: links, ee"})
+    waypoints: list[list[float]] = field(default_factory=list, metadata={"doc": "(m)"})
+    tolerance: float = _f(0.005, Range(0.0, 1.0, open_lo=True), "waypoint reached (m)")
+    hold: float = _f(0.0, Range(0.0, 1e4), "wait at each waypoint (s)")
+    switch_on_obstacle: bool = field(default=False, metadata={
+        "doc": "the §3.4 switch: regulate while an obstacle is within ρ"})
+    circle: CircleConfig = field(default_factory=CircleConfig)
+
+
+@dataclass(frozen=True)
+class TopicsConfig:
+    """Where frames come from in a log (docs/frames.md); options override each key."""
+
+    depth: str = field(default=_sch.DEPTH_TOPIC, metadata={"check": _topic})
+    depth_info: str = field(default="", metadata={"check": _topic_or_sibling})
+    joints: str = field(default=_sch.JOINT_STATES_TOPIC, metadata={"check": _topic})
+    rgb: str = field(default=_sch.RGB_TOPIC, metadata={"check": _topic})
+    rgb_info: str = field(default="", metadata={"check": _topic_or_sibling})
+    depth_scale: float = _f(0.0, Range(0.0, 1.0), "m per 16UC1 unit; 0 = 0.001 (mm)")
+
+
+@dataclass(frozen=True)
 class Config:
     """The effective configuration."""
 
@@ -244,6 +261,8 @@ class Config:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     filter: FilterConfig = field(default_factory=FilterConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    topics: TopicsConfig = field(default_factory=TopicsConfig)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict, as YAML would hold it."""
@@ -253,101 +272,6 @@ class Config:
         """SHA-256 of the canonical JSON of the configuration (for provenance)."""
         text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
-
-
-def _type_name(tp: Any) -> str:
-    return getattr(tp, "__name__", str(tp))
-
-
-def _build(tp: Any, value: Any, path: str, base: Any) -> Any:
-    origin = typing.get_origin(tp)
-    if dataclasses.is_dataclass(tp):
-        if not isinstance(value, dict):
-            raise ConfigError(f"{path or 'config'}: expected a mapping, got {short(value)}",
-                              path)
-        hints = typing.get_type_hints(tp)
-        names = {f.name: f for f in dataclasses.fields(tp)}
-        unknown = sorted(set(value) - set(names))
-        if unknown:
-            where = f"{path}." if path else ""
-            raise ConfigError(f"{where}{short(unknown[0])[1:-1][:60]}: unknown key "
-                              f"(known: {', '.join(names)})", f"{where}{unknown[0]}")
-        kwargs = {}
-        for name, f in names.items():
-            key = f"{path}.{name}" if path else name
-            current = getattr(base, name) if base is not None else _default_of(f, key)
-            if name in value:
-                v = _build(hints[name], value[name], key, current)
-                _check(f, v, key)
-                kwargs[name] = v
-            else:
-                kwargs[name] = current
-        return tp(**kwargs)
-    if origin is dict:
-        _, vtp = typing.get_args(tp)
-        if not isinstance(value, dict):
-            raise ConfigError(f"{path}: expected a mapping, got {short(value)}", path)
-        out = dict(base) if base else {}
-        for k, v in value.items():
-            out[str(k)] = _build(vtp, v, f"{path}.{k}", out.get(str(k)))
-        return out
-    if origin is list:
-        (etp,) = typing.get_args(tp)
-        if not isinstance(value, list):
-            raise ConfigError(f"{path}: expected a list, got {short(value)}", path)
-        return [_build(etp, v, f"{path}[{i}]", None) for i, v in enumerate(value)]
-    if origin in (typing.Union, types.UnionType):
-        raise ConfigError(f"{path}: unsupported type")  # pragma: no cover
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{path}: expected a number, got {short(value)}", path)
-        try:
-            x = float(value)
-        except OverflowError:
-            x = math.inf
-        if not math.isfinite(x):
-            raise ConfigError(f"{path}: expected a finite number, got {short(value)}", path)
-        return x
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{path}: expected an integer, got {short(value)}", path)
-        return value
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{path}: expected true or false, got {short(value)}", path)
-        return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{path}: expected a string, got {short(value)}", path)
-        if len(value) > 4096:
-            raise ConfigError(f"{path}: string longer than 4096 characters", path)
-        return value
-    raise ConfigError(f"{path}: unsupported type {_type_name(tp)}")  # pragma: no cover
-
-
-def _default_of(f: dataclasses.Field, key: str) -> Any:
-    if f.default is not dataclasses.MISSING:
-        return f.default
-    if f.default_factory is not dataclasses.MISSING:
-        return f.default_factory()
-    return None  # required field: must be given
-
-
-def _check(f: dataclasses.Field, v: Any, key: str) -> None:
-    meta = f.metadata
-    check = meta.get("check")
-    if check is not None and not check(v):
-        why = (str(check) if check.hi is not None else "") if isinstance(check, Range) \
-            else (check.__doc__ or "")
-        raise ConfigError(f"{key}: value {short(v)} out of range" + (f" ({why})" if why else ""),
-                          key)
-    if "choices" in meta and v not in meta["choices"]:
-        raise ConfigError(f"{key}: {short(v)} is not one of {', '.join(meta['choices'])}", key)
-    if "len" in meta and len(v) != meta["len"]:
-        raise ConfigError(f"{key}: expected {meta['len']} values, got {len(v)}", key)
-    bound = meta.get("abs_max")
-    if bound is not None and any(abs(x) > bound for x in v):
-        raise ConfigError(f"{key}: value {short(v)} out of range (|x| ≤ {bound:g})", key)
 
 
 def from_dict(data: dict[str, Any] | None, base: Config | None = None) -> Config:

@@ -15,8 +15,11 @@ Each step runs a command's library path on a bundled fixture (the repository's
 the signatures the command will ask for: the README's main job on the whole of
 exp1, the other variants on a window of it with obstacles in view (a replay without
 obstacle points skips the kernels that only run on obstacles; the warm-up checks it
-saw some). ``tests/cli/test_warmup.py`` checks that the main job asks for no
-signature the warm-up did not compile.
+saw some). The fixtures are 16UC1 millimetres through a pinhole; the filter step also
+reads its frames as float32 metres (32FC1, or 16UC1 with a depth scale) and through a
+distorted lens (a ray table), the other kernel signatures of ``filter``, ``replay``
+and ``calibrate`` (:func:`depth_variants`). ``tests/cli/test_warmup.py`` checks that
+the main job asks for no signature the warm-up did not compile.
 """
 
 from __future__ import annotations
@@ -27,7 +30,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hri_tools.errors import HriError, InputError
+from hri_tools.geometry.camera import PinholeCamera
 
 #: The repository's fixtures (the warm-up runs from a checkout, as scripts/setup.sh does).
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
@@ -51,7 +57,7 @@ def _check_obstacles(summary: dict[str, Any], step: str) -> None:
     run on obstacles (neighbour counts, the logged robot's removal, the repulsion)
     would then compile on the user's first run."""
     blind = [name for name, run in summary["runs"].items()
-             if run["min_link_clearance"] is None]
+             if run["min_link_clearance_m"] is None]
     if blind:
         raise WarmupError(f"{summary['log']}: the warm-up's {step} replay ({', '.join(blind)}) "
                           "saw no obstacle point: its window misses the obstacles, so "
@@ -100,14 +106,39 @@ def warm_simulate(fixtures: Path, out: Path) -> None:
              figures=False)
 
 
+#: The lens the warm-up reads its fixture through besides the pinhole (any plumb_bob or
+#: rational_polynomial lens compiles the same signatures: a ray table of float64).
+WARM_LENS = ("plumb_bob", (-0.05, 0.01, 0.0005, -0.0005, 0.0))
+
+
+def depth_variants(depth: np.ndarray, camera: PinholeCamera
+                   ) -> list[tuple[np.ndarray, PinholeCamera]]:
+    """The frame ``depth`` (uint16 mm) with ``camera`` (a pinhole) as the other inputs a
+    command may read it as, each a distinct kernel signature: float32 metres (32FC1,
+    or 16UC1 with a depth scale; read-only, as ``logs.images.depth_array`` gives it),
+    a lens with distortion (:data:`WARM_LENS`, its read-only ray table), and both."""
+    from hri_tools.geometry.distortion import DistortedCamera
+
+    metres = np.asarray(depth, dtype=np.float32) * np.float32(0.001)
+    metres.flags.writeable = False
+    lens = DistortedCamera(camera.width, camera.height, camera.fx, camera.fy, camera.cx,
+                           camera.cy, *WARM_LENS)
+    return [(metres, camera), (depth, lens), (metres, lens)]
+
+
 def warm_filter(fixtures: Path, out: Path) -> None:
-    """``hri filter`` with each method on a few frames."""
+    """``hri filter`` with each method on a few frames, mm and metres, pinhole and lens.
+
+    The frames as read (uint16 mm, pinhole) and as :func:`depth_variants` (float32 m,
+    a distorted lens), with the kernels of the replay's perception (kept points, the
+    logged robot's removal) on the variants."""
     import itertools
 
     from hri_tools.config import Config
-    from hri_tools.filtering.logrun import filter_frames, log_extrinsics, log_frames
+    from hri_tools.filtering.logrun import filter_frames
     from hri_tools.filtering.pipeline import RobotFilter
     from hri_tools.filtering.shapes import METHODS
+    from hri_tools.frames import log_extrinsics, log_frames
     from hri_tools.logs import LogReader
     from hri_tools.robot import load_robot
 
@@ -121,6 +152,18 @@ def warm_filter(fixtures: Path, out: Path) -> None:
             frames = itertools.islice(log_frames(reader, model, ext, with_labels=True), 2)
             for _ in filter_frames(frames, filt, camera, reuse=True):
                 pass
+        used = [fr for fr in itertools.islice(log_frames(reader, model, ext), 4)
+                if not fr.skipped]
+    if not used:
+        raise WarmupError(f"{reader.path}: the warm-up's filter step found no usable frame")
+    for method in METHODS:
+        filt = RobotFilter.from_config(model, config, method)
+        for fr in used[:2]:
+            assert fr.q is not None and fr.T_bd is not None
+            for depth, cam in depth_variants(fr.depth, camera):
+                filt(depth, cam, fr.T_bd, fr.q)
+                obs = filt.obstacles(depth, cam, fr.T_bd, fr.q, True)
+                filt.robot_points(obs.points, cam, fr.T_bd, fr.q)
 
 
 def warm_logs(fixtures: Path, out: Path) -> None:

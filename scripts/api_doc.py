@@ -12,8 +12,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("geometry", "robot", "config", "logs", "sensing", "filtering", "calibration",
-            "control", "sim", "replay")
+PACKAGES = ("geometry", "robot", "config", "logs", "sensing", "frames", "filtering", "calibration",
+            "control", "sim", "replay", "view")
 HEADER = """# API
 
 What a user imports: each package re-exports its public names from its

@@ -3,7 +3,8 @@
     .venv/bin/python scripts/make_experiments.py             # the closed-loop fixtures
     .venv/bin/python scripts/make_experiments.py --noise     # also record them with noise
 
-Writes docs/img/experiments/<exp>_{distances,errors,ee_position}.png and prints the
+Writes docs/img/experiments/<exp>_<figure>.png (the figures of :data:`FIGURES`, as
+``hri replay LOG --compare`` draws them) and prints the
 markdown tables of docs/experiments.md: the numbers, and per experiment whether the
 run shows what the dissertation says: the ``claims`` that ``hri replay --compare
 avoidance`` writes into metrics.json (:func:`hri_tools.replay.claims.experiment_claims`).
@@ -28,6 +29,12 @@ from hri_tools.config import Config  # noqa: E402
 from hri_tools.replay.report import ReplayJob, run_job  # noqa: E402
 from hri_tools.replay.run import ReplayOptions  # noqa: E402
 
+#: The figures each experiment's page shows (docs/replay.md, docs/experiments.md).
+FIGURES = {"exp1": ("ee_position", "errors", "distances", "cartesian_control",
+                    "joint_control", "snapshot"),
+           "exp2": ("distances", "errors", "ee_position"),
+           "exp3": ("distances", "errors", "ee_position", "joint_control", "snapshot")}
+
 
 def _mm(v: float | None) -> str:
     return "-" if v is None else f"{v * 1e3:.1f}"
@@ -49,14 +56,14 @@ def table(logs: dict[str, Path], img: Path | None) -> str:
                               f"| {c['detail']} |")
             if img is not None:
                 img.mkdir(parents=True, exist_ok=True)
-                for fig in ("distances", "errors", "ee_position"):
+                for fig in FIGURES[name]:
                     shutil.copy(Path(tmp) / f"{fig}.png", img / f"{name}_{fig}.png")
         for run, h in s["runs"].items():
             rows.append(f"| {name} | {run.replace('_', ' ')} | "
-                        f"{_mm(h['truth_min_robot_obstacle'])} | "
-                        f"{_mm(h['min_ee_obstacle_distance'])} | "
-                        f"{_mm(h['final_position_error'])} | {h['regulating_s']:.1f} | "
-                        f"{h['switches']} | {h['local_minima']} | "
+                        f"{_mm(h['true_min_robot_obstacle_distance_m'])} | "
+                        f"{_mm(h['min_ee_obstacle_distance_m'])} | "
+                        f"{_mm(h['position_error_final_m'])} | {h['regulating_s']:.1f} | "
+                        f"{h['switch_count']} | {h['local_minimum_count']} | "
                         f"{'yes' if h['task_completed'] else 'no'} |")
     return "\n".join(rows) + "\n\n" + "\n".join(checks)
 

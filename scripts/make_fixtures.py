@@ -19,6 +19,12 @@ The closed-loop fixtures ``exp1..exp3_closed_loop.mcap`` are ``hri record
 through the synthetic Kinect and the sphere filter; joint states at 500 Hz. To
 stay a few MB each they carry no RGB, no label image and exact (noise-free)
 depth; ``scripts/make_experiments.py`` records the same runs with sensor noise.
+
+``panda_approach.mcap`` is a log of another robot (``hri_tools.sim.urdf_log``): the
+Franka Panda of ``pybullet_data`` held at its ready pose while a sphere approaches
+its hand; ``panda.yaml`` beside it is the Panda's profile from ``hri robot shapes``,
+its URDF named ``pybullet_data:franka_panda/panda.urdf`` (any machine), with the
+filter's padding and a ``task`` section (``--check`` compares its text too).
 """
 
 from __future__ import annotations
@@ -53,8 +59,63 @@ CLOSED_LOOP: dict[str, str] = {
 }
 
 
+#: logs of another robot (``hri_tools.sim.urdf_log``): file name → its profile, written
+#: beside it (the Franka Panda of pybullet_data, fitted by ``hri robot shapes``)
+URDF_LOGS: dict[str, str] = {
+    "panda_approach.mcap": "panda.yaml",  # a sphere approaches the held Panda's hand
+}
+PANDA_URDF = "pybullet_data:franka_panda/panda.urdf"
+#: the sections added to the fitted profile: the filter's padding for the Kinect's noise
+#: (with none, noisy edge pixels of the arm are left as obstacles), and the task (a log
+#: of urdf_log records none)
+PANDA_EXTRA = """\
+# added by scripts/make_fixtures.py: the filter pads every fitted radius by 1 cm, for the
+# Kinect's depth noise (a few mm at 1 m); the task `hri replay` runs when neither --task
+# nor the log gives one: regulate the grasp target's position at the start pose
+filter: {padding: 0.01}
+task: {type: regulation, control: position}
+"""
+
+
+def panda_profile(out: Path) -> Path:
+    """``hri robot shapes`` of the Panda into ``out``, its URDF named portably (the
+    ``pybullet_data:`` prefix), with :data:`PANDA_EXTRA`."""
+    from hri_tools.atomic import write_text
+    from hri_tools.config_rules import expand_urdf
+    from hri_tools.robot import load_urdf
+    from hri_tools.robot.profile import checked_profile_yaml
+    from hri_tools.robot.shape_fit import fit_robot
+
+    urdf = expand_urdf(PANDA_URDF)
+    fit = fit_robot(urdf)
+    text = checked_profile_yaml(fit, load_urdf(urdf), "hri robot shapes panda.urdf")
+    line = f"  urdf: {Path(urdf).resolve()}\n"
+    if line not in text:  # pragma: no cover - the profile's layout changed
+        raise SystemExit(f"{out.name}: no line {line.strip()!r} in the profile")
+    write_text(out, text.replace(line, f"  urdf: {PANDA_URDF}\n") + PANDA_EXTRA)
+    return out
+
+
+def panda_approach(path: Path, profile: Path) -> Path:
+    """The Panda at its ready pose, a sphere (r = 5 cm) approaching its hand for 4 s
+    (from 0.65 m to 0.10 m of the grasp target), 320×240 depth at 15 Hz with the
+    Kinect's noise (seed 0), joint states at 100 Hz."""
+    from hri_tools import config
+    from hri_tools.sim.urdf_log import CameraSpec, SphereObstacle, record_urdf_log
+
+    q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.02, 0.02]
+    sphere = SphereObstacle(start=(0.9, 0.1, 0.58), velocity=(-0.125, -0.025, -0.015),
+                            radius=0.05, name="sphere")
+    camera = CameraSpec(position=(1.2, 0.7, 0.9), look_at=(0.3, 0.0, 0.4),
+                        resolution=(320, 240), rate_hz=15.0, noise=True)
+    return record_urdf_log(config.load(profile), path, q=q, obstacles=[sphere], camera=camera,
+                           duration_s=4.0, rate_hz=100.0, seed=0, compression_level=9).path
+
+
 def make(name: str, out_dir: Path) -> Path:
     """Record fixture ``name`` into ``out_dir``; returns its path."""
+    if name in URDF_LOGS:
+        return panda_approach(out_dir / name, panda_profile(out_dir / URDF_LOGS[name]))
     if name in CLOSED_LOOP:
         from hri_tools.replay.closed_loop import record_closed_loop
 
@@ -233,14 +294,15 @@ def doc_images(fixture: Path, out_dir: Path, t: float = 3.0) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "fixtures", help="output directory")
-    ap.add_argument("--only", choices=sorted({**FIXTURES, **CLOSED_LOOP}), action="append",
+    ap.add_argument("--only", choices=sorted({**FIXTURES, **CLOSED_LOOP, **URDF_LOGS}),
+                    action="append",
                     help="only this fixture (repeatable)")
     ap.add_argument("--check", action="store_true",
                     help="regenerate into a temporary directory and compare with --out")
     ap.add_argument("--doc-images", action="store_true",
                     help="then write docs/img/simulation_{depth,rgb,labels}.png from a fixture")
     args = ap.parse_args(argv)
-    names = args.only or [*FIXTURES, *CLOSED_LOOP]
+    names = args.only or [*FIXTURES, *CLOSED_LOOP, *URDF_LOGS]
     if not args.check:
         for name in names:
             path = make(name, args.out)
@@ -256,6 +318,11 @@ def main(argv: list[str] | None = None) -> int:
             ok = c.ok(name in CLOSED_LOOP)
             failed += not ok
             print(f"{name}: {c.summary()}" + ("" if c.same or ok else "  FAILED"))
+            if name in URDF_LOGS:  # and the profile written beside it
+                prof = URDF_LOGS[name]
+                same = (Path(tmp) / prof).read_text() == (args.out / prof).read_text()
+                failed += not same
+                print(f"{prof}: " + ("same text" if same else "DIFFERENT  FAILED"))
     return 1 if failed else 0
 
 

@@ -46,16 +46,17 @@ def results_table(out: dict[str, dict[str, Any]]) -> str:
         for run in ("no_avoidance", "avoidance"):
             m = res["runs"][run]
             wp = m.get("waypoints")
-            times = ", ".join(f"{x:.2f}" for x in wp["times"]) if wp and wp["times"] else "—"
-            ml = m["min_link_distance"]
-            near = (f"{ml['value']:.3f} ({ml['segment'].replace('arm_left_', '')}, "
-                    f"{ml['t']:.2f} s)") if ml else "—"
+            times = ", ".join(f"{x:.2f}" for x in wp["times_s"]) if wp and wp["times_s"] \
+                else "—"
+            near = (f"{m['min_link_eta_m']:.3f} "
+                    f"({m['min_link_eta_segment'].replace('arm_left_', '')}, "
+                    f"{m['min_link_eta_t_s']:.2f} s)") if m["min_link_eta_m"] is not None else "—"
             stop = "w < threshold" if m["stopped"] else "—"
             rows.append(f"| {name} | {'with' if run == 'avoidance' else 'without'} | "
                         f"{'yes' if m['task_completed'] else 'no'} | {times} | "
-                        f"{m['position_error']['max']:.4f} | {near} | "
-                        f"{_f(m['min_ee_obstacle_distance'])} | "
-                        f"{_f(m['ground_truth_min_distance'])} | {len(m['switches'])} | "
+                        f"{m['position_error_max_m']:.4f} | {near} | "
+                        f"{_f(m['min_ee_obstacle_distance_m'])} | "
+                        f"{_f(m['true_min_chain_obstacle_distance_m'])} | {m['switch_count']} | "
                         f"{stop} |")
     return "\n".join(rows)
 

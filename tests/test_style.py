@@ -58,18 +58,27 @@ def test_library_never_prints_nor_imports_cli():
 
 
 def test_imports_follow_the_data_flow():
-    """control never imports logs or sim; filtering never imports control; and so on."""
+    """control never imports logs or sim; filtering reads logs only through frames;
+    and so on."""
     forbidden = {
         "geometry": ("logs", "sensing", "filtering", "calibration", "control", "sim", "replay",
-                     "robot"),
-        "robot": ("logs", "sensing", "filtering", "calibration", "control", "sim", "replay"),
-        "logs": ("sensing", "filtering", "calibration", "control", "sim", "replay"),
-        "sensing": ("filtering", "calibration", "control", "sim", "replay"),
-        "filtering": ("calibration", "control", "sim", "replay"),
+                     "robot", "frames"),
+        "robot": ("logs", "sensing", "filtering", "calibration", "control", "sim", "replay",
+                  "frames"),
+        "logs": ("sensing", "filtering", "calibration", "control", "sim", "replay", "frames"),
+        "sensing": ("filtering", "calibration", "control", "sim", "replay", "frames"),
+        # frames: between logs/robot/geometry/sensing and filtering/calibration/replay
+        "frames": ("filtering", "calibration", "control", "sim", "replay"),
+        "filtering": ("logs", "calibration", "control", "sim", "replay"),
+        # calibration reads its images and targets with hri_tools.logs (docs/frames.md)
         "calibration": ("filtering", "control", "sim", "replay"),
-        "control": ("logs", "sim", "replay", "calibration"),
+        "control": ("logs", "sim", "replay", "calibration", "frames"),
         "sim": ("replay", "control", "calibration", "filtering"),
     }
+    # view (the live view) sits above replay: nothing below it imports it
+    for pkg in ("geometry", "robot", "logs", "sensing", "frames", "filtering", "calibration",
+                "control", "sim", "replay"):
+        forbidden[pkg] = (*forbidden.get(pkg, ()), "view")
     bad = []
     for pkg, banned in forbidden.items():
         for path in (ROOT / "hri_tools" / pkg).rglob("*.py"):

@@ -3,6 +3,12 @@ and the depth-image model (depth at the centroid, radius-corrected, through T_cd
 
 All positions are of the target sphere's *centre*, in the RGB optical frame
 (REP 103), in metres. Pixel (u, v) = (column, row) as in :class:`PinholeCamera`.
+
+A camera with lens distortion (:class:`~hri_tools.geometry.distortion.DistortedCamera`)
+is taken as it is: pixels become rays through its ``back_project`` and points pixels
+through its ``project``; areas in pixels scale by the lens's local area magnification
+|det J| (J = ∂(x_d, y_d)/∂(x, y), 1 on the optical axis and for a pinhole) at the
+silhouette's centre, which is exact to first order in the silhouette's size.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.geometry.camera import PinholeCamera
+from hri_tools.geometry.distortion import DistortedCamera, jacobian
 from hri_tools.geometry.transforms import invert
 
 Array = NDArray[np.float64]
@@ -36,8 +43,25 @@ def reference_from_radius(camera: PinholeCamera, radius: float,
     """
     if radius <= 0 or depth <= 0:
         raise ValueError("radius and depth must be positive")
-    return AreaReference(float(np.pi * camera.fx * camera.fy * radius**2 / depth**2),
-                         float(depth))
+    px2 = camera.fx * camera.fy * float(_lens_area(camera, np.zeros(1), np.zeros(1))[0])
+    return AreaReference(float(np.pi * px2 * radius**2 / depth**2), float(depth))
+
+
+def _normalized(camera: PinholeCamera, u: ArrayLike, v: ArrayLike) -> tuple[Array, Array]:
+    """Undistorted normalized coordinates (x/z, y/z) of pixels (u, v) (px), through
+    ``camera.back_project`` at z = 1 (NaN where a lens model has no inverse)."""
+    u = np.asarray(u, dtype=float)
+    p = camera.back_project(u, v, np.ones_like(u))
+    return p[..., 0], p[..., 1]
+
+
+def _lens_area(camera: PinholeCamera, x: Array, y: Array) -> Array:
+    """Local area magnification |det ∂(x_d, y_d)/∂(x, y)| of the lens at normalized
+    undistorted (x, y) (1 for a pinhole): image areas in px² are f s_x f s_y times it
+    times the normalized area."""
+    if isinstance(camera, DistortedCamera):
+        return np.abs(np.linalg.det(jacobian(x, y, camera.k)))
+    return np.ones(np.shape(x))
 
 
 def depth_from_area(area: ArrayLike, reference: AreaReference) -> Array:
@@ -60,7 +84,9 @@ def sphere_image(camera: PinholeCamera, centre: ArrayLike, radius: float) -> tup
     The tangent cone has half-angle α, sin α = r/D; its axis makes the angle θ
     with the optical axis. In normalised coordinates the ellipse centre lies at
     radial distance sinθ cosθ / (cos²θ − sin²α) and its area is
-    π cosα sin²α / (cos²θ − sin²α)^{3/2}; pixels scale areas by f s_x f s_y.
+    π cosα sin²α / (cos²θ − sin²α)^{3/2}; pixels scale areas by f s_x f s_y (times the
+    lens's |det J| at the centre, module doc). The centre goes to pixels through
+    ``camera.project``. ``centre``: (N, 3) camera frame (m); ``radius`` (m).
     """
     c = np.atleast_2d(np.asarray(centre, dtype=float))
     D = np.linalg.norm(c, axis=1)
@@ -72,8 +98,10 @@ def sphere_image(camera: PinholeCamera, centre: ArrayLike, radius: float) -> tup
     lateral = np.linalg.norm(c[:, :2], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         e = np.where(lateral[:, None] > 0, c[:, :2] / lateral[:, None], 0.0)
-    uv = np.stack([camera.fx * rho * e[:, 0] + camera.cx, camera.fy * rho * e[:, 1] + camera.cy], 1)
-    area = np.pi * np.sqrt(1.0 - s2a) * s2a / den**1.5 * camera.fx * camera.fy
+    xc, yc = rho * e[:, 0], rho * e[:, 1]
+    uv = camera.project(np.stack([xc, yc, np.ones_like(xc)], 1))
+    area = np.pi * np.sqrt(1.0 - s2a) * s2a / den**1.5 * camera.fx * camera.fy \
+        * _lens_area(camera, xc, yc)
     return uv, area
 
 
@@ -92,10 +120,10 @@ def centre_direction(camera: PinholeCamera, u: ArrayLike, v: ArrayLike,
     """Unit direction (N, 3) of the sphere centre from the silhouette centroid.
 
     Undoes the outward shift of the ellipse centre (see :func:`sphere_image`);
-    ``sin2_alpha`` = (r/D)², 0 for the plain pixel ray.
+    ``sin2_alpha`` = (r/D)², 0 for the plain pixel ray. ``u``, ``v`` (px) become rays
+    through ``camera.back_project``.
     """
-    x = (np.asarray(u, dtype=float) - camera.cx) / camera.fx
-    y = (np.asarray(v, dtype=float) - camera.cy) / camera.fy
+    x, y = _normalized(camera, u, v)
     rho = np.hypot(x, y)
     t = _tan_theta(rho, np.asarray(sin2_alpha, dtype=float))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -113,9 +141,9 @@ def target_from_area_exact(camera: PinholeCamera, u: ArrayLike, v: ArrayLike, ar
     """
     u = np.atleast_1d(np.asarray(u, dtype=float))
     v = np.atleast_1d(np.asarray(v, dtype=float))
-    a_n = np.atleast_1d(np.asarray(area, dtype=float)) / (camera.fx * camera.fy)
-    x = (u - camera.cx) / camera.fx
-    y = (v - camera.cy) / camera.fy
+    x, y = _normalized(camera, u, v)
+    a_n = np.atleast_1d(np.asarray(area, dtype=float)) / \
+        (camera.fx * camera.fy * _lens_area(camera, x, y))
     rho = np.hypot(x, y)
     s2a = np.clip(a_n / np.pi, 0.0, 0.5)
     for _ in range(iterations):
@@ -184,10 +212,12 @@ def target_from_depth(depth: ArrayLike, depth_camera: PinholeCamera, rgb_camera:
         c = lam * g + p_dc
         if c[2] <= radius:
             return _reject("behind_depth_camera")
-        ud = depth_camera.fx * c[0] / c[2] + depth_camera.cx
-        vd = depth_camera.fy * c[1] / c[2] + depth_camera.cy
-        rad_px = depth_camera.fx * radius / c[2]
+        ud, vd = (float(a) for a in depth_camera.project(c[None])[0])
+        lens = float(_lens_area(depth_camera, c[:1] / c[2], c[1:2] / c[2])[0])
+        rad_px = depth_camera.fx * radius / c[2] * np.sqrt(lens)
         reach = max(window * rad_px, 0.75)
+        if not (np.isfinite(ud) and np.isfinite(vd) and np.isfinite(reach)):
+            return _reject("outside_depth_image")
         u0, u1 = int(np.floor(ud - reach)), int(np.ceil(ud + reach))
         v0, v1 = int(np.floor(vd - reach)), int(np.ceil(vd + reach))
         if u0 < 0 or v0 < 0 or u1 >= W or v1 >= H:
@@ -208,6 +238,9 @@ def target_from_depth(depth: ArrayLike, depth_camera: PinholeCamera, rgb_camera:
         if not np.any(keep):
             return _reject("depth_mismatch")
         pts = depth_camera.back_project(uu[ok][keep], vv[ok][keep], zs[keep])
+        pts = pts[np.isfinite(pts).all(axis=1)]  # a lens's pixels without a ray
+        if len(pts) == 0:
+            return _reject("no_depth")
         use = np.ones(len(pts), dtype=bool)
         for j in range(8):
             c = lam * g + p_dc

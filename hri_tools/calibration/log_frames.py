@@ -23,10 +23,13 @@ from hri_tools.calibration.depth_models import target_from_depth
 from hri_tools.calibration.detection import DetectorParams, detect_target
 from hri_tools.calibration.errors import DetectionError, ObservationError
 from hri_tools.calibration.kinematics import moving_joints
+from hri_tools.frames.joints import columns
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.logs import LogReader
+from hri_tools.logs.images import depth_array
 from hri_tools.logs.interpolate import JointTrajectory
 from hri_tools.robot.model import RobotModel
+from hri_tools.sensing.cloud import depth_scale as metres_per_unit
 
 Array = NDArray[np.float64]
 Progress = Callable[[int, int], None]
@@ -36,7 +39,6 @@ NO_DEPTH_FRAME = "no_depth_frame"
 NO_AREA = "no_area"
 INVALID = "invalid"
 RGB_ENCODINGS = ("rgb8", "bgr8")
-DEPTH_ENCODINGS = ("16UC1", "mono16")
 
 
 @dataclass
@@ -130,25 +132,14 @@ def detections_from_topic(reader: LogReader, topic: str) -> FrameTable:
     return FrameTable(stamps, uva, reasons, positions, frames)
 
 
-def full_configurations(traj: JointTrajectory, robot: RobotModel, link: str,
-                        where: str) -> NDArray[np.int64]:
-    """Column of each robot joint in ``traj`` (−1 where absent); every joint that moves
-    ``link`` must be present."""
-    col = {n: i for i, n in enumerate(traj.names)}
-    missing = [n for n in moving_joints(robot, link) if n not in col]
-    if missing:
-        raise ObservationError(f"{where}: joint states lack {', '.join(missing)} (they move "
-                               f"{link})")
-    return np.array([col.get(n, -1) for n in robot.joint_names], dtype=np.int64)
-
-
 def joints_at_stamps(traj: JointTrajectory, robot: RobotModel, link: str,
                      stamps_ns: NDArray[np.int64], tolerance_ns: int, where: str
                      ) -> tuple[Array, NDArray[np.bool_]]:
     """Robot configurations (N, n) at the stamps, linearly interpolated in joint space
     (:meth:`JointTrajectory.at_many`), and which stamps were matched. Joints that do
     not move ``link`` and are absent from the log are 0 (they do not change p_b)."""
-    cols = full_configurations(traj, robot, link, where)
+    cols = columns(traj.names, robot, required=moving_joints(robot, link),
+                   why=f"to move {link}", topic=where)
     pos, ok = traj.at_many(stamps_ns, tolerance_ns)
     q = np.zeros((len(stamps_ns), robot.n))
     have = cols >= 0
@@ -160,11 +151,14 @@ def joints_at_stamps(traj: JointTrajectory, robot: RobotModel, link: str,
 def depth_fixes(reader: LogReader, topic: str, depth_camera: PinholeCamera,
                 rgb_camera: PinholeCamera, T_cd: Array, table: FrameTable, radius: float,
                 sync_ns: int, axial_sigma: tuple[float, float],
-                progress: Progress | None = None, done: int = 0, total: int = 0
-                ) -> tuple[Array, Array]:
+                progress: Progress | None = None, done: int = 0, total: int = 0,
+                depth_scale: float | None = None) -> tuple[Array, Array]:
     """Depth-image target centres (RGB frame) and range σ for the usable frames, each
     from the depth image nearest its stamp within ``sync_ns``
-    (:func:`target_from_depth`); rejects frames without one or whose fit fails."""
+    (:func:`target_from_depth`). Depth is read as the filter reads it
+    (:func:`hri_tools.logs.images.depth_array`: 16UC1 × ``depth_scale`` m per unit,
+    None = mm; 32FC1 in m, no reading where not > 0; a scale on 32FC1 refused). Rejects
+    frames without one or whose fit fails."""
     where = f"{reader.path}: {topic}"
     idx = np.nonzero(table.usable)[0]
     order = idx[np.argsort(table.stamps_ns[idx], kind="stable")]
@@ -173,27 +167,25 @@ def depth_fixes(reader: LogReader, topic: str, depth_camera: PinholeCamera,
     p_cam = np.full((len(table), 3), np.nan)
     sigma = np.full(len(table), np.nan)
     fail: dict[int, str] = {}
-    for k, f in enumerate(reader.images(topic)):
+    for k, (_, f) in enumerate(reader.decoded(topic)):
         if progress is not None:
             progress(done + k + 1, total)
         lo = np.searchsorted(t_sorted, f.stamp_ns - sync_ns, side="left")
         hi = np.searchsorted(t_sorted, f.stamp_ns + sync_ns, side="right")
         if lo == hi:
             continue
-        if f.encoding not in DEPTH_ENCODINGS:
-            raise ObservationError(f"{where}: depth encoding {f.encoding!r} is not 16UC1 "
-                                   "millimetres")
-        if f.array.shape != (depth_camera.height, depth_camera.width):
+        if (f.height, f.width) != (depth_camera.height, depth_camera.width):
             raise ObservationError(f"{where}: depth image at stamp {f.stamp_ns} ns is "
-                                   f"{f.array.shape[1]}x{f.array.shape[0]}, its camera_info "
+                                   f"{f.width}x{f.height}, its camera_info "
                                    f"says {depth_camera.width}x{depth_camera.height}")
         depth_m = None
         for i in order[lo:hi]:
             dt = abs(int(table.stamps_ns[i]) - int(f.stamp_ns))
             if dt >= best[i]:
                 continue
-            if depth_m is None:
-                depth_m = np.asarray(f.array, dtype=float) / 1000.0
+            if depth_m is None:  # the filter's depth reader, then metres
+                d = depth_array(f, where, depth_scale=depth_scale)
+                depth_m = d.astype(float) * metres_per_unit(d, where)
             u, v, a = table.uva[i]
             fix = target_from_depth(depth_m, depth_camera, rgb_camera, T_cd, u, v, a, radius,
                                     axial_sigma=axial_sigma)

@@ -40,6 +40,8 @@ from hri_tools.calibration.log_frames import (
     joints_at_stamps,
 )
 from hri_tools.calibration.observations import Observations
+from hri_tools.frames.extrinsics import static_pose
+from hri_tools.frames.topics import topics_of_type
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
 from hri_tools.logs import DEFAULT_TOLERANCE_NS, LogReader
@@ -60,12 +62,16 @@ class LogOptions:
     ``exact`` or ``printed`` (4.4) with ``reference``), or None: depth when a depth
     image is logged (for logged detections: their positions when all valid ones carry
     one). ``rgb_camera`` and ``t_cd`` are used only when the log has no RGB
-    camera_info / no T_cd in /tf_static.
+    camera_info / no T_cd in /tf_static. ``rgb_info_topic`` / ``depth_info_topic`` "":
+    the image topic's camera_info sibling; ``depth_scale``: m per 16UC1 unit (None: mm).
     """
 
     rgb_topic: str = sch.RGB_TOPIC
     depth_topic: str = sch.DEPTH_TOPIC
     joints_topic: str = sch.JOINT_STATES_TOPIC
+    rgb_info_topic: str = ""
+    depth_info_topic: str = ""
+    depth_scale: float | None = None
     target_topic: str = sch.TARGET_TOPIC
     use_detections: bool = False
     depth_from: str | None = None
@@ -148,8 +154,12 @@ def area_positions(p_base: Array, uva: Array, camera: PinholeCamera, radius: flo
     return Observations(p_base, p_cam, cov, like.stamps, like.labels, like.source, uva)
 
 
-def _t_cd(r: LogReader, opt: LogOptions) -> tuple[Array, str]:
-    T = r.tf_static().get((sch.RGB_FRAME, sch.DEPTH_FRAME))
+def _t_cd(r: LogReader, opt: LogOptions, rgb_frame: str) -> tuple[Array, str]:
+    """T_cd (depth optical frame in the RGB one) composed over /tf_static, between the
+    cameras' frame_ids (their CameraInfo headers; the hri names when empty)."""
+    info = opt.depth_info_topic or sch.camera_info_topic(opt.depth_topic)
+    depth_frame = (r.camera_info(info).frame_id if info in r.topics else "") or sch.DEPTH_FRAME
+    T = static_pose(r, rgb_frame or sch.RGB_FRAME, depth_frame)
     if T is not None:
         return np.asarray(T, dtype=float), sch.TF_STATIC_TOPIC
     return t_cd_from_offset(opt.t_cd), "config sensor.t_cd"
@@ -194,17 +204,21 @@ def _kind(r: LogReader, opt: LogOptions) -> tuple[str, str]:
         return "images", opt.rgb_topic
     if has_det:
         return "detections", opt.target_topic
+    images = ", ".join(topics_of_type(r, sch.IMAGE)) or "none"
     raise DetectionError(f"{r.path}: no RGB topic {opt.rgb_topic} (and no {opt.target_topic} "
-                         f"detections) to calibrate from")
+                         f"detections) to calibrate from (image topics in the log: {images}; "
+                         "choose one with --rgb-topic)")
 
 
-def _rgb_camera(r: LogReader, kind: str, opt: LogOptions) -> tuple[PinholeCamera, str]:
-    info = sch.camera_info_topic(opt.rgb_topic)
+def _rgb_camera(r: LogReader, kind: str, opt: LogOptions) -> tuple[PinholeCamera, str, str]:
+    """The RGB camera, where it came from, and its frame_id ("" when not logged)."""
+    info = opt.rgb_info_topic or sch.camera_info_topic(opt.rgb_topic)
     if kind == "images" or info in r.topics:
-        return r.image_camera(opt.rgb_topic).camera, info
+        cm = r.camera_info(info)
+        return cm.camera, info, cm.frame_id
     if opt.rgb_camera is None:
         raise ObservationError(f"{r.path}: no {info} and no RGB intrinsics given")
-    return opt.rgb_camera, "config sensor.rgb"
+    return opt.rgb_camera, "config sensor.rgb", ""
 
 
 def _depth_from(r: LogReader, kind: str, table: FrameTable, opt: LogOptions) -> str:
@@ -262,8 +276,8 @@ def observations_from_log(path: str | Path, robot: RobotModel, options: LogOptio
     with LogReader(p) as r:
         kind, topic = _kind(r, opt)
         what = "RGB frames" if kind == "images" else "logged detections"
-        camera, camera_source = _rgb_camera(r, kind, opt)
-        T_cd, t_cd_source = _t_cd(r, opt)
+        camera, camera_source, rgb_frame = _rgb_camera(r, kind, opt)
+        T_cd, t_cd_source = _t_cd(r, opt, rgb_frame)
         truth = _truth(r, T_cd, warnings)
         traj = r.joint_states(opt.joints_topic)
         n_rgb = r.topics[topic].count
@@ -297,12 +311,14 @@ def observations_from_log(path: str | Path, robot: RobotModel, options: LogOptio
         p_cam = np.full((len(table), 3), np.nan)
         sigma = np.full(len(table), np.nan)
         if depth_from == "depth":
-            dcam = r.image_camera(opt.depth_topic).camera
+            dcam = r.camera_info(opt.depth_info_topic
+                                 or sch.camera_info_topic(opt.depth_topic)).camera
             nm = opt.noise
             done = n_rgb if kind == "images" else 0
             p_cam, sigma = depth_fixes(r, opt.depth_topic, dcam, camera, T_cd, table,
                                        opt.radius, opt.depth_sync_ns, (nm.depth_a, nm.depth_b),
-                                       progress, done, done + depth_count)
+                                       progress, done, done + depth_count,
+                                       depth_scale=opt.depth_scale)
         elif depth_from == "position":
             p_cam = _logged_positions(r, table, T_cd)
     use = table.usable

@@ -29,6 +29,7 @@ from hri_tools.config import Segment
 from hri_tools.control.errors import ControlInputError
 from hri_tools.geometry.segment import closest_point_on_segment
 from hri_tools.robot.chain import Chain
+from hri_tools.robot.model import RobotModel
 
 Array = NDArray[np.float64]
 
@@ -163,6 +164,45 @@ class LinkRepulsion:
     nearest: NDArray[np.int64]
     closest: Array
     active: bool
+
+
+def _carrier(model: RobotModel, chain: Chain, link: str, commanded: set[str]) -> str | None:
+    """The chain link that carries ``link`` through joints no chain commands, or None."""
+    by_child = {j.child: j for j in model.description.joints}
+    at = link
+    while at not in chain.link_names:
+        j = by_child.get(at)
+        if j is None or (j.movable and j.name in commanded):
+            return None
+        at = j.parent
+    return at
+
+
+def held_segments(model: RobotModel, chain: Chain, table: Mapping[str, Segment],
+                  q: ArrayLike) -> dict[str, Segment]:
+    """``table`` with each segment on a link that ``chain`` carries through joints no
+    configured chain commands (a gripper's fingers, held where they are) re-expressed,
+    at ``q`` (every movable joint of ``model``, rad or m), in the frame of the chain
+    link that carries it, so that the link repulsion acts on it too; the other
+    segments (on the chain, or moved by another chain's joints) as they are."""
+    commanded = {n for c in model.chain_names for n in model.chain(c).joint_names}
+    poses: dict[str, Array] | None = None
+    out: dict[str, Segment] = {}
+    for name, seg in table.items():
+        if seg.link in chain.link_names and seg.end in chain.link_names:
+            out[name] = seg
+            continue
+        a, b = (_carrier(model, chain, ln, commanded) for ln in (seg.link, seg.end))
+        if a is None or b is None:
+            out[name] = seg
+            continue
+        poses = poses if poses is not None else model.link_poses(model.check_q(q))
+        ends = []
+        for carrier, link, point in ((a, seg.link, seg.offset), (b, seg.end, seg.end_offset)):
+            T = np.linalg.solve(poses[carrier], poses[link])  # link in carrier's frame
+            ends.append((T[:3, :3] @ np.asarray(point, dtype=float) + T[:3, 3]).tolist())
+        out[name] = Segment(a, b, seg.radius, ends[0], ends[1])
+    return out
 
 
 class LinkSegments:

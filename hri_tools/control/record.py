@@ -190,6 +190,15 @@ class RecordLog:
         self._blocks.append(rows)
         self._n += rows.shape[0]
 
+    def last(self) -> CycleRecord | None:
+        """The latest cycle's record (a copy of its row, with its message); None when
+        empty. Empty blocks (a compiled run of zero cycles) are skipped."""
+        for block in reversed(self._blocks):
+            if len(block):
+                return CycleRecord(block[-1].copy(), self.layout,
+                                   self._messages.get(self._n - 1, ""))
+        return None
+
     def stacked(self) -> dict[str, np.ndarray]:
         """The records as :func:`stack` gives them."""
         if not self._n:

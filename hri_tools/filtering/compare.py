@@ -65,6 +65,7 @@ class MethodRun:
             "recall": a.recall, "precision": a.precision, "robot_left": a.robot_left,
             "false_removal_rate": a.false_removal_rate,
             "false_removal_rate_near": a.false_removal_rate_near,
+            "obstacle_points": a.obstacle_points,
             "obstacle_removed": a.obstacle_removed, "obstacle_cropped": a.obstacle_cropped,
         }
 
@@ -96,7 +97,7 @@ def compare(frames: Iterable[LogFrame], filters: dict[str, RobotFilter], camera:
         out.frames += 1
         if not fr.skipped and not warm:  # load the compiled kernels before timing
             for f in filters.values():
-                f(fr.depth_mm, camera, fr.T_bd, fr.q)
+                f(fr.depth, camera, fr.T_bd, fr.q)
             warm = True
         if fr.skipped:
             out.skipped[fr.skipped] += 1
@@ -108,7 +109,7 @@ def compare(frames: Iterable[LogFrame], filters: dict[str, RobotFilter], camera:
         near_mask = None
         for run, f in zip(out.runs, filters.values(), strict=True):
             t0 = time.perf_counter()
-            res = f(fr.depth_mm, camera, fr.T_bd, fr.q)
+            res = f(fr.depth, camera, fr.T_bd, fr.q)
             run.pipeline_s.append(time.perf_counter() - t0)
             labels = np.empty_like(res.labels)
             t0 = time.perf_counter()
@@ -122,7 +123,7 @@ def compare(frames: Iterable[LogFrame], filters: dict[str, RobotFilter], camera:
                 robot_codes(f.shapes(fr.q), res.cloud.points[res.cloud.valid])
                 run.brute_removal_s.append(time.perf_counter() - t0)
                 t0 = time.perf_counter()
-                cloud = depth_to_cloud_reference(fr.depth_mm, camera, fr.T_bd, f.min_range,
+                cloud = depth_to_cloud_reference(fr.depth, camera, fr.T_bd, f.min_range,
                                                  f.max_range)
                 ref = label_reference(cloud, shapes, shapes.enlarged(f.reach_margin)
                                       if f.reach_margin is not None else None, f.workspace)

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from hri_tools.filtering.pipeline import RobotFilter
 from hri_tools.filtering.segments import LinkSegments, padded_segments
 from hri_tools.filtering.shapes import check_method
+from hri_tools.filtering.spheres import sphere_ends
 from hri_tools.filtering.urdf_geometry import collision_geometry, sample_links
 from hri_tools.geometry.transforms import transform_points
 from hri_tools.robot import RobotModel
@@ -91,6 +92,18 @@ def _ellipsoid_r(x: Array, p1: Array, p2: Array, lam: int) -> Array:
     return best
 
 
+def _grown_cylinder_padding(x: Array, p1: Array, p2: Array, r: float) -> Array:
+    """Per point, the padding p at which the cylinder p1 → p2 of radius r, grown by p
+    all round (a fitted segment's), holds it: max(ρ − r, −t, t − ℓ)."""
+    d = p2 - p1
+    ell = float(np.linalg.norm(d))
+    if ell == 0.0:
+        return np.full(len(x), np.inf)
+    t = (x - p1) @ (d / ell)
+    rho = np.linalg.norm(np.cross(x - p1, x - p2), axis=1) / ell
+    return np.maximum(rho - r, np.maximum(-t, t - ell))
+
+
 def needed_radius(method: str, x: Array, p1: Array, p2: Array, lam: int = 5,
                   cylinder_caps: bool = False) -> Array:
     """Per point, the smallest link radius r' at which the segment's shapes contain it."""
@@ -104,9 +117,14 @@ def needed_radius(method: str, x: Array, p1: Array, p2: Array, lam: int = 5,
 
 def needed_padding(method: str, segs: LinkSegments, x: Array, lam: int = 5,
                    cylinder_caps: bool = False) -> tuple[Array, NDArray[np.intp]]:
-    """Per point, min over segments of (needed radius − radius), and the segment."""
-    need = np.stack([needed_radius(method, x, p1, p2, lam, cylinder_caps) - r
-                     for (p1, p2), r in zip(segs.ends, segs.radii, strict=True)])
+    """Per point, min over segments of (needed radius − radius), and the segment (a
+    fitted segment's spheres are centred inside it, and its cylinder has no caps and
+    grows all round with the padding, as the filter builds them)."""
+    ends = sphere_ends(segs.ends, segs.fitted, lam) if method == "spheres" else segs.ends
+    need = np.stack([_grown_cylinder_padding(x, p1, p2, r)
+                     if fit and method == "cylinders"
+                     else needed_radius(method, x, p1, p2, lam, cylinder_caps and not fit) - r
+                     for (p1, p2), r, fit in zip(ends, segs.radii, segs.fitted, strict=True)])
     k = np.argmin(need, axis=0)
     return need[k, np.arange(len(x))], k
 
@@ -169,7 +187,7 @@ def coverage(filt: RobotFilter, qs: Iterable[ArrayLike], method: str | None = No
             x = transform_points(poses0[ln], local)
             sub = LinkSegments(tuple(segs0.names[i] for i in own),
                                tuple(segs0.links[i] for i in own), segs0.codes[own],
-                               segs0.ends[own], segs0.radii[own])
+                               segs0.ends[own], segs0.radii[own], segs0.fitted[own])
             need_own = float(np.max(needed_padding(method, sub, x, lam, caps)[0]))
         else:
             need_own = float("inf")

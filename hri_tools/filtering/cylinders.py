@@ -120,17 +120,21 @@ def build_cylinders(segs: LinkSegments, lam: int = 5, caps: bool = False) -> Cyl
 
     ``caps=True`` (ours, not the dissertation's) lengthens each cylinder by its radius
     at both ends, so that the joints, which Observation 1 leaves out of both
-    neighbouring links, are covered as well.
+    neighbouring links, are covered as well. A fitted segment (``segs.fitted``: its
+    cylinder already holds the link's geometry, joint housings included) gets no caps;
+    its padding (``segs.padding``) lengthens it at both ends instead, so that a padded
+    fitted cylinder is grown all round, as ``hri robot shapes --padding`` grows it.
     """
     del lam
     n = len(segs)
     cyl = Cylinders(np.ascontiguousarray(segs.ends[:, 0]), np.ascontiguousarray(segs.ends[:, 1]),
                     segs.radii.copy(), np.arange(n), segs.ends, segs.codes)
-    if not caps:
+    grow = np.where(segs.fitted, segs.padding, segs.radii if caps else 0.0)
+    if not np.any(grow):
         return cyl
     d = cyl.axis
     ell = np.linalg.norm(d, axis=1)
     u = np.divide(d, ell[:, None], out=np.zeros_like(d), where=ell[:, None] > 0)
-    ext = segs.radii[:, None] * u
+    ext = grow[:, None] * u
     return Cylinders(cyl.p1 - ext, cyl.p2 + ext, cyl.radii, cyl.segment, cyl.seg_ends,
                      cyl.codes)

@@ -1,17 +1,22 @@
 """Filter output: an MCAP log Foxglove can show, or one frame as PLY/PCD (open3d).
 
 The output log holds, per filtered frame: the depth image and its CameraInfo, the
-transform ``base_link`` → depth optical frame used (``/tf``), the label image
-(``/filter/labels``, 16UC1, codes of :mod:`labels`) and a colour version of it
-(``/filter/labels_color``, rgb8), the kept obstacle points (``/filter/obstacles``)
-and the removed robot points with their link code (``/filter/robot``, field
-``link``), both ``sensor_msgs/msg/PointCloud2`` in ``base_link``.
+label image (``/filter/labels``, 16UC1, codes of :mod:`labels`) and a colour version
+of it (``/filter/labels_color``, rgb8), the kept obstacle points
+(``/filter/obstacles``) and the removed robot points with their link code
+(``/filter/robot``, field ``link``), both ``sensor_msgs/msg/PointCloud2`` in the
+robot's root frame; with the robot model: ``/robot_description`` (the URDF, latched,
+once), its fixed joints on ``/tf_static`` (once), ``/joint_states`` (the frame's
+joint state) and one ``/tf`` message per frame with the movable joints (each URDF
+link under its URDF parent) and the transform root → depth optical frame used. The
+names are the hri log format's (:mod:`hri_tools.frames.topics`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,9 +24,12 @@ from numpy.typing import NDArray
 from hri_tools.atomic import atomic_path
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.errors import FilterError
-from hri_tools.filtering.logrun import BASE_FRAME, LogFrame
+from hri_tools.filtering.logrun import LogFrame
+from hri_tools.frames.topics import DEPTH_FRAME, DEPTH_TOPIC, camera_info_topic
 from hri_tools.geometry.camera import PinholeCamera
-from hri_tools.logs import LogWriter, schemas
+from hri_tools.robot import RobotModel
+
+DEPTH_INFO_TOPIC = camera_info_topic(DEPTH_TOPIC)
 
 LABELS_TOPIC = "/filter/labels"
 LABELS_COLOR_TOPIC = "/filter/labels_color"
@@ -43,16 +51,18 @@ def color_labels(labels: lab.Labels) -> NDArray[np.uint8]:
 
 
 class FilterLogWriter:
-    """Writes filtered frames to an MCAP log (context manager).
+    """Writes filtered frames to an MCAP log (context manager) through ``writer``, an
+    open :class:`hri_tools.logs.LogWriter` (filtering does not import the log format;
+    the caller opens it, with its signal handling)."""
 
-    ``handle_signals`` (main thread only): SIGINT/SIGTERM finish the log after the
-    write in progress, then raise ``RecordingInterrupted`` (see ``LogWriter``)."""
-
-    def __init__(self, path: str | Path, camera: PinholeCamera,
-                 metadata: Mapping[str, str], *, handle_signals: bool = False) -> None:
+    def __init__(self, writer: Any, camera: PinholeCamera, *, model: RobotModel) -> None:
         self.camera = camera
-        self.frame_id = schemas.DEPTH_FRAME
-        self._w = LogWriter(path, metadata, handle_signals=handle_signals)
+        self.frame_id = DEPTH_FRAME
+        self.model = model
+        #: the frame of the clouds and the camera's parent: the robot's root link
+        self.base = model.root
+        self._w = writer
+        self._described = False
 
     def __enter__(self) -> FilterLogWriter:
         return self
@@ -67,14 +77,25 @@ class FilterLogWriter:
             return
         t, lt = fr.stamp_ns, fr.log_time_ns
         w = self._w
-        w.write_depth(t, np.ascontiguousarray(fr.depth_mm), self.frame_id, log_time_ns=lt)
-        w.write_camera_info(t, self.camera, self.frame_id, schemas.DEPTH_INFO_TOPIC, lt)
-        w.write_tf(t, [(BASE_FRAME, self.frame_id, fr.T_bd)], log_time_ns=lt)
+        depth = np.ascontiguousarray(fr.depth)
+        if depth.dtype == np.uint16:
+            w.write_depth(t, depth, self.frame_id, log_time_ns=lt)
+        else:  # float32 metres (another 16UC1 scale, or 32FC1), written as it was read
+            w.write_image(DEPTH_TOPIC, t, self.frame_id, depth.astype(np.float32), "32FC1", lt)
+        w.write_camera_info(t, self.camera, self.frame_id, DEPTH_INFO_TOPIC, lt)
+        camera_edge = (self.base, self.frame_id, fr.T_bd)
+        if fr.q is not None:
+            if not self._described:  # the URDF and the fixed joints, once (latched)
+                w.write_robot(t, self.model, log_time_ns=lt)
+                self._described = True
+            w.write_robot_state(t, self.model, fr.q, extra=[camera_edge], log_time_ns=lt)
+        else:
+            w.write_tf(t, [camera_edge], log_time_ns=lt)
         w.write_image(LABELS_TOPIC, t, self.frame_id, res.labels, "16UC1", lt)
         w.write_image(LABELS_COLOR_TOPIC, t, self.frame_id, color_labels(res.labels), "rgb8", lt)
-        w.write_pointcloud(OBSTACLES_TOPIC, t, BASE_FRAME, res.kept_points(), lt)
+        w.write_pointcloud(OBSTACLES_TOPIC, t, self.base, res.kept_points(), lt)
         robot = res.robot_mask
-        w.write_pointcloud(ROBOT_TOPIC, t, BASE_FRAME, res.cloud.points[robot], lt,
+        w.write_pointcloud(ROBOT_TOPIC, t, self.base, res.cloud.points[robot], lt,
                            fields={"link": res.labels[robot].astype(np.float32)})
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:

@@ -22,10 +22,10 @@ from hri_tools.filtering.ellipsoids import Ellipsoids
 from hri_tools.filtering.reach import Workspace
 from hri_tools.filtering.shapes import ShapeSet
 from hri_tools.filtering.spheres import Spheres
-from hri_tools.filtering.windows import EPS, pixel_windows, window
+from hri_tools.filtering.windows import EPS, pixel_windows, ray_bounds, window
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
-from hri_tools.sensing.cloud import Cloud
+from hri_tools.sensing.cloud import NO_RAYS, Cloud
 from hri_tools.sensing.noise import MAX_RANGE, MIN_RANGE
 from hri_tools.sensing.parallel import kernel_threads
 
@@ -97,11 +97,12 @@ def _rows(shapes: ShapeSet) -> tuple[int, float, float, int, Array]:
 
 
 @njit(cache=True)
-def _bounds(ends, extent, T_db, fx, fy, cx, cy, width, height, zmin, zmax, eps, centre,
+def _bounds(ends, extent, T_db, fx, fy, cx, cy, width, height, zmin, zmax, eps, rb, centre,
             win, box, axis):
     """Per segment, from the capsule (the segment's ends widened by its extent, which
     holds all its shapes): base-frame box, image window (z-clipped, as
-    :func:`windows.pixel_windows`) and axis terms. Returns how far from ``centre``
+    :func:`windows.pixel_windows`; ``rb``: the camera's :func:`windows.ray_bounds`)
+    and axis terms. Returns how far from ``centre``
     any shape reaches (end distance + extent)."""
     cam_lo = np.empty(3)
     cam_hi = np.empty(3)
@@ -133,7 +134,7 @@ def _bounds(ends, extent, T_db, fx, fy, cx, cy, width, height, zmin, zmax, eps, 
                     + T_db[i, 2] * ends[k, e, 2]
                 cam_lo[i] = min(cam_lo[i], x - r)
                 cam_hi[i] = max(cam_hi[i], x + r)
-        window(cam_lo, cam_hi, fx, fy, cx, cy, width, height, zmin, zmax, eps, win[k])
+        window(cam_lo, cam_hi, fx, fy, cx, cy, width, height, zmin, zmax, eps, rb, win[k])
     return reach
 
 
@@ -155,8 +156,8 @@ def packed(shapes: ShapeSet, camera: PinholeCamera, T_bd: Array, zmin: float = M
     T_db = invert(T_bd) if T_db is None else T_db
     reach = _bounds(ends, np.ascontiguousarray(shapes.extent(), dtype=float), T_db,
                     float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
-                    int(camera.width), int(camera.height), float(zmin), float(zmax), EPS, c,
-                    win, box, axis)
+                    int(camera.width), int(camera.height), float(zmin), float(zmax), EPS,
+                    ray_bounds(camera), c, win, box, axis)
     return Packed(method, scale, offset, per, np.ascontiguousarray(rows), win, box, axis,
                   float(reach))
 
@@ -216,7 +217,7 @@ def classify(cloud: Cloud, labels: lab.Labels, shapes: ShapeSet, enlarged: Shape
         cloud.roi[1] == workspace.radius and np.array_equal(cloud.roi[0], j.wc)
     r, c = j.r, j.c
     with kernel_threads(threads):
-        kern.tiles(False, NO_DEPTH, 1.0, NO_F64, 1.0, 0.0, EYE3, NO_3, 0.0, 0.0,
+        kern.tiles(False, NO_DEPTH, 1.0, NO_F64, 1.0, 0.0, NO_RAYS, EYE3, NO_3, 0.0, 0.0,
                    cloud.points, labels, cloud.status, use, lab.KEPT, lab.OUT_OF_REACH,
                    j.codes, r.method, r.scale, r.offset, r.per, r.windows, r.boxes, r.axis,
                    r.rows, j.crop, c.windows, c.boxes, c.axis, c.rows, j.wc, j.wr2,

@@ -172,7 +172,7 @@ def _push(buf, pix, out_ball, n, x, y, z, p, ob):
 
 
 @njit(parallel=True, cache=True)
-def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
+def tiles(from_depth, depth, depth_scale, xcol, fy, cy, rays, R, t, zmin, zmax,
           points, labels, status, use_status, candidate, outside, codes,
           method, scale, offset, per, r_win, r_box, r_axis, r_prm,
           crop, c_win, c_box, c_axis, c_prm, wc, wr2, ball_first, cull2, floor, tile,
@@ -181,8 +181,10 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
 
     Source: with ``from_depth`` the valid pixels of ``depth`` back-projected ((4.5),
     (4.12), the arithmetic of :func:`sensing.cloud.depth_to_cloud`; ``xcol[u] =
-    (u − c_x)/f_x``), else the ``candidate`` pixels of the organised cloud ``points``
-    (``use_status``: its status 3 marks the points outside the workspace ball).
+    (u − c_x)/f_x``, or the ray table ``rays[v, u]`` = (x/z, y/z) of a distorted
+    camera when it is not empty, NaN: no reading), else the ``candidate`` pixels of
+    the organised cloud ``points`` (``use_status``: its status 3 marks the points
+    outside the workspace ball).
     Sink: with ``from_depth`` the kept points (and, with ``want_robot``, the robot
     points) with their flat pixel indices, written per band of ``tile`` rows at
     band × tile × width, ``counts[band] = (kept, robot)``; else ``labels`` in place
@@ -196,6 +198,7 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
         h, w = labels.shape
     nseg = r_win.shape[0]
     nty = (h + tile - 1) // tile
+    use_rays = rays.shape[0] > 0
     r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
     r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
     r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
@@ -225,8 +228,14 @@ def tiles(from_depth, depth, depth_scale, xcol, fy, cy, R, t, zmin, zmax,
                         z = depth[v, u] * depth_scale
                         if not (z >= zmin and z <= zmax):
                             continue
-                        xd = xcol[u] * z
-                        yd = yv * z
+                        if use_rays:
+                            xd = rays[v, u, 0] * z
+                            yd = rays[v, u, 1] * z
+                            if xd != xd:  # no ray (NaN): no reading
+                                continue
+                        else:
+                            xd = xcol[u] * z
+                            yd = yv * z
                         x = r00 * xd + r01 * yd + r02 * z + t0
                         y = r10 * xd + r11 * yd + r12 * z + t1
                         zz = r20 * xd + r21 * yd + r22 * z + t2

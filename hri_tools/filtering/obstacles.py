@@ -30,7 +30,7 @@ from hri_tools.filtering import kernels as kern
 from hri_tools.filtering import labels as lab
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
-from hri_tools.sensing.cloud import check_inputs, depth_scale
+from hri_tools.sensing.cloud import check_inputs, depth_scale, ray_inputs
 from hri_tools.sensing.parallel import kernel_threads
 
 if TYPE_CHECKING:
@@ -100,16 +100,16 @@ def _buffers(filt: RobotFilter, h: int, w: int, with_robot: bool
     return filt.obstacle_buffers[1]
 
 
-def _pose(filt: RobotFilter, T: Array, camera: PinholeCamera, w: int
-          ) -> tuple[Array, Array, Array, Array]:
-    """T_bd⁻¹, T_bd's rotation and translation, and x/z per image column ((u − c_x)/f_x),
-    kept on the filter while T_bd and the camera stay the same (a fixed camera: every
+def _pose(filt: RobotFilter, T: Array, camera: PinholeCamera
+          ) -> tuple[Array, Array, Array, Array, Array]:
+    """T_bd⁻¹, T_bd's rotation and translation, x/z per image column ((u − c_x)/f_x)
+    and the ray table of a distorted camera (:func:`sensing.cloud.ray_inputs`), kept
+    on the filter while T_bd and the camera stay the same (a fixed camera: every
     frame of a log)."""
-    key = (T.tobytes(), float(camera.cx), float(camera.fx), w)
+    key = (T.tobytes(), camera)
     if filt.pose_cache is None or filt.pose_cache[0] != key:
         filt.pose_cache = (key, (invert(T), np.ascontiguousarray(T[:3, :3]),
-                                 np.ascontiguousarray(T[:3, 3]),
-                                 (np.arange(w) - float(camera.cx)) / float(camera.fx)))
+                                 np.ascontiguousarray(T[:3, 3]), *ray_inputs(camera)))
     return filt.pose_cache[1]
 
 
@@ -120,7 +120,7 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     threads (bands of tile rows)."""
     d, T = check_inputs(depth, camera, T_bd)
     h, w = d.shape
-    T_db, R, t, xcol = _pose(filt, T, camera, w)
+    T_db, R, t, xcol, rays = _pose(filt, T, camera)
     shapes = filt.shapes(q)
     enlarged = shapes.enlarged(filt.reach_margin) if filt.reach_margin is not None else None
     j = fast.tile_job(shapes, enlarged, filt.workspace, camera, T, filt.min_range,
@@ -128,8 +128,8 @@ def obstacle_points(filt: RobotFilter, depth: ArrayLike, camera: PinholeCamera,
     r, c = j.r, j.c
     kept_pts, kept_idx, rob_pts, rob_idx, counts = _buffers(filt, h, w, with_robot)
     with kernel_threads(filt.threads):
-        kern.tiles(True, d, depth_scale(d), xcol, float(camera.fy), float(camera.cy), R, t,
-                   float(filt.min_range), float(filt.max_range), fast.NO_CLOUD,
+        kern.tiles(True, d, depth_scale(d), xcol, float(camera.fy), float(camera.cy), rays,
+                   R, t, float(filt.min_range), float(filt.max_range), fast.NO_CLOUD,
                    fast.NO_LABELS, fast.NO_STATUS, False, 0, 0, j.codes, r.method, r.scale,
                    r.offset, r.per, r.windows, r.boxes, r.axis, r.rows, j.crop, c.windows,
                    c.boxes, c.axis, c.rows, j.wc, j.wr2, j.ball_first, j.cull2, j.floor,

@@ -153,6 +153,10 @@ class RobotFilter:
                  reference: bool = False, out: FilterResult | None = None) -> FilterResult:
         """Filter one depth frame (uint16 mm or float m) at joint configuration ``q``.
 
+        ``camera``: a pinhole, or a :class:`~hri_tools.geometry.distortion.DistortedCamera`
+        whose ray table back-projects the pixels (``docs/filtering.md``, depth encodings
+        and lens distortion). ``T_bd``: pose of the depth optical frame in the base frame.
+
         ``out``: a previous result whose cloud and label buffers are overwritten (saves
         the allocation per frame; that result is no longer valid afterwards).
         """

@@ -18,6 +18,7 @@ from hri_tools.filtering.export import CLASS_COLORS
 from hri_tools.filtering.shapes import ShapeSet
 from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert, transform_points
+from hri_tools.sensing.cloud import depth_scale
 
 Array = NDArray[np.float64]
 
@@ -87,6 +88,10 @@ def _surface_points(shapes: ShapeSet, s: int, n: int = 400) -> Array:
 
 
 def _outline(shapes: ShapeSet, s: int, camera: PinholeCamera, T_db: Array) -> Array | None:
+    """Convex outline (px) of shape ``s`` in the image, through ``camera.project`` (the
+    lens distortion of a :class:`~hri_tools.geometry.distortion.DistortedCamera`
+    included); None when part of it is behind or too near the camera (z ≤ 5 cm).
+    ``T_db``: pose of the base frame in the depth optical frame."""
     p = transform_points(T_db, _surface_points(shapes, s))
     if np.any(p[:, 2] <= 0.05):
         return None
@@ -98,16 +103,21 @@ def _outline(shapes: ShapeSet, s: int, camera: PinholeCamera, T_db: Array) -> Ar
     return uv[hull.vertices]
 
 
-def shapes_figure(depth_mm: NDArray[np.uint16], camera: PinholeCamera, T_bd: Array,
-                  results: Mapping[str, tuple[ShapeSet, lab.Labels]], path: str | Path,
-                  title: str = "") -> Path:
+def shapes_figure(depth: NDArray[np.uint16] | NDArray[np.float32], camera: PinholeCamera,
+                  T_bd: Array, results: Mapping[str, tuple[ShapeSet, lab.Labels]],
+                  path: str | Path, title: str = "") -> Path:
     """One panel per method: the depth frame, pixels coloured by label class, and the
-    silhouette of every shape."""
+    silhouette of every shape.
+
+    ``depth``: (H, W) uint16 millimetres or float metres (0: no reading,
+    :func:`~hri_tools.sensing.cloud.depth_scale`); ``camera``: the camera it was read
+    with (silhouettes through its ``project``, distortion included); ``T_bd``: pose of
+    the depth optical frame in the base frame."""
     n = len(results)
     fig = Figure(figsize=(4.6 * n, 4.0))
     axes = np.atleast_1d(fig.subplots(1, n))
     T_db = invert(np.asarray(T_bd, dtype=float))
-    z = np.asarray(depth_mm, dtype=float) / 1000.0
+    z = np.asarray(depth, dtype=float) * depth_scale(np.asarray(depth), "plot depth")
     for ax, (method, (shapes, labels)) in zip(axes, results.items(), strict=True):
         ax.imshow(np.where(z > 0, z, np.nan), cmap="gray_r", vmin=0.4, vmax=4.0)
         rgba = np.zeros((*labels.shape, 4))

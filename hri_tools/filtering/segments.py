@@ -3,13 +3,16 @@
 Each segment J_i → J_i+1 (length ℓ, radius r_i) is the input of all three bounding-shape
 methods (§4.3.1). The radius used is r_i + padding + padding_per_link[name]; a
 per-link key may name a segment (``pedestal``, ``arm_left_link_2_l``) or the link it
-rides on (``base_link``).
+rides on (``base_link``). A *fitted* segment (``robot.segments.X.fitted``, written by
+``hri robot shapes``) is a cylinder whose ends lie on the link's geometry rather than on
+joint axes: the methods then keep their shapes from running past those ends
+(:func:`spheres.sphere_ends`, :func:`cylinders.build_cylinders`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -24,14 +27,28 @@ Array = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class LinkSegments:
-    """Segments at one configuration: endpoints (K, 2, 3), padded radii (K,), names,
-    the link each rides on and its label code (index in ``RobotModel.links`` + 1)."""
+    """Segments at one configuration: ``ends`` (K, 2, 3; m, the robot's root frame),
+    padded ``radii`` (K; m), ``names``, the ``links`` they ride on, their label
+    ``codes`` (index in ``RobotModel.links`` + 1), whether each is ``fitted`` to its
+    link's geometry (K; default: none is) and the ``padding`` included in its radius
+    (K; m; default 0). :class:`FilterError` if ``fitted`` or ``padding`` is not one
+    value per segment."""
 
     names: tuple[str, ...]
     links: tuple[str, ...]
     codes: NDArray[np.uint16]
     ends: Array
     radii: Array
+    fitted: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    padding: Array = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        for name, dtype in (("fitted", bool), ("padding", float)):
+            if len(getattr(self, name)) == 0 and len(self.names) > 0:
+                object.__setattr__(self, name, np.zeros(len(self.names), dtype=dtype))
+            if len(getattr(self, name)) != len(self.names):
+                raise FilterError(f"{len(getattr(self, name))} values of {name} for "
+                                  f"{len(self.names)} segments")
 
     @property
     def lengths(self) -> Array:
@@ -86,11 +103,13 @@ def padded_segments(model: RobotModel, q: ArrayLike, padding: float = 0.0,
                     table: Mapping[str, Segment] | None = None,
                     poses: Mapping[str, Array] | None = None) -> LinkSegments:
     """The robot's bounding segments at ``q`` (all joints) with padded radii."""
+    table = table if table is not None else model.config.segments
     seg = model.segments(q, table, poses)
     pad = resolve_padding(seg.names, seg.links, padding, padding_per_link)
     return LinkSegments(seg.names, seg.links, segment_codes(model, seg.links),
                         np.ascontiguousarray(seg.ends, dtype=float),
-                        np.asarray(seg.radii, dtype=float) + pad)
+                        np.asarray(seg.radii, dtype=float) + pad,
+                        np.array([table[n].fitted for n in seg.names], dtype=bool), pad)
 
 
 class SegmentPlan:
@@ -106,6 +125,7 @@ class SegmentPlan:
         rest = padded_segments(model, np.zeros(model.n), padding, padding_per_link, table)
         self.names, self.links, self.codes, self.radii = (rest.names, rest.links,
                                                            rest.codes, rest.radii)
+        self.fitted, self.padding = rest.fitted, rest.padding
         row = {ln: i for i, ln in enumerate(model.tree_links)}
         self._rows = np.array([[row[s.link], row[s.end]] for s in table.values()],
                               dtype=np.intp).reshape(-1, 2)
@@ -122,4 +142,5 @@ class SegmentPlan:
             T = poses[self._rows]
             ends = np.ascontiguousarray(np.einsum("kjab,kjb->kja", T[..., :3, :3], self._points)
                                         + T[..., :3, 3])
-        return LinkSegments(self.names, self.links, self.codes, ends, self.radii.copy())
+        return LinkSegments(self.names, self.links, self.codes, ends, self.radii.copy(),
+                            self.fitted, self.padding)

@@ -4,6 +4,12 @@ Each segment J_i → J_i+1 (length ℓ, radius r_i) is split by d = ℓ/λ into 
 n_p = ℓ/d + 1 = λ + 1 points p_Ji + (k/λ)(p_Ji+1 − p_Ji), k = 0..λ (4.13), are the
 centres of spheres of radius r_s = sqrt((d/2)² + r_i²) (4.14). A point p_o is robot
 when ‖p_o − δ‖ < r_s for some centre δ.
+
+A fitted segment (ends on the link's geometry, not on joints; ours, not the
+dissertation's) gets (4.13)-(4.14) on the segment shortened by ℓ/(2(λ + 1)) at each end
+(:func:`sphere_ends`): the λ + 1 slabs of width d = ℓ/(λ + 1) around the centres then
+tile the segment's cylinder exactly, instead of running d/2 past each end with the
+end spheres centred on the ends.
 """
 
 from __future__ import annotations
@@ -104,10 +110,23 @@ def _spheres(ends: Array, radius: Array, lam: int, centres: Array, radii: Array)
             radii[s * n + k] = r_s[s]
 
 
+def sphere_ends(ends: Array, fitted: NDArray[np.bool_], lam: int) -> Array:
+    """The segments whose (4.13) points are the sphere centres, from ``ends`` (K, 2, 3;
+    m, any one frame), ``fitted`` (K) and λ = ``lam``: each fitted one shortened by
+    ℓ/(2(λ + 1)) at both ends (its λ + 1 slabs of ℓ/(λ + 1) tile it), the others as
+    they are (a copy)."""
+    out = np.array(ends, dtype=float)
+    step = (out[:, 1] - out[:, 0]) / (2.0 * (lam + 1))
+    out[fitted, 0] += step[fitted]
+    out[fitted, 1] -= step[fitted]
+    return out
+
+
 def build_spheres(segs: LinkSegments, lam: int = 5) -> Spheres:
-    """Spheres of every segment, Algorithm I: centres (4.13) and radii (4.14)."""
+    """Spheres of every segment, Algorithm I: centres (4.13) and radii (4.14), fitted
+    segments first shortened (:func:`sphere_ends`)."""
     n = len(segs)
-    ends = np.ascontiguousarray(segs.ends, dtype=float)
+    ends = np.ascontiguousarray(sphere_ends(segs.ends, segs.fitted, lam))
     centres = np.empty((n * (lam + 1), 3))
     radii = np.empty(n * (lam + 1))
     _spheres(ends, np.ascontiguousarray(segs.radii, dtype=float), int(lam), centres, radii)

@@ -1,4 +1,4 @@
-"""Quaternions (Appendix B), transforms, and point-segment distance.
+"""Quaternions (Appendix B), transforms, point-segment distance, pinhole and distorted cameras.
 
 The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`).
 """
@@ -8,6 +8,8 @@ from hri_tools import lazy_exports
 _EXPORTS = {
     "quaternion": ".",
     "PinholeCamera": "camera",
+    "DistortedCamera": "distortion",
+    "DistortionError": "distortion",
     "closest_point_on_segment": "segment",
     "segment_parameter": "segment",
     "axis_angle_to_matrix": "transforms",

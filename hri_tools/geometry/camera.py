@@ -1,7 +1,9 @@
 """Pinhole camera model (4.1), (4.5), (4.12): intrinsics, projection, back-projection.
 
 Optical frame per REP 103: z forward, x right, y down. Pixel (u, v) = (column,
-row); the centre of pixel (0, 0) is at (0, 0).
+row); the centre of pixel (0, 0) is at (0, 0). A camera with lens distortion is a
+:class:`~hri_tools.geometry.distortion.DistortedCamera` (a subclass carrying the
+per-pixel ray table); code that needs the rays checks :attr:`PinholeCamera.distorted`.
 """
 
 from __future__ import annotations
@@ -24,6 +26,19 @@ class PinholeCamera:
     fy: float
     cx: float
     cy: float
+
+    @property
+    def distorted(self) -> bool:
+        """False: the pixels are those of a pinhole (the rays are separable per column
+        and row)."""
+        return False
+
+    @property
+    def rays(self) -> Array:
+        """(H, W, 2) normalized coordinates (x/z, y/z) of each pixel centre:
+        ((u − c_x)/(f s_x), (v − c_y)/(f s_y))."""
+        v, u = np.mgrid[0:self.height, 0:self.width].astype(float)
+        return np.stack([(u - self.cx) / self.fx, (v - self.cy) / self.fy], -1)
 
     @property
     def K(self) -> Array:

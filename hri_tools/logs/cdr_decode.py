@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -128,9 +129,24 @@ def image(data: memoryview | bytes) -> ImageMsg:
     return ImageMsg(stamp, frame, h, w, enc, big, step, c.bytes_view(n))
 
 
+class RegionOfInterest(NamedTuple):
+    """``sensor_msgs/msg/RegionOfInterest`` (px of the full-resolution image); all zero
+    (or the whole image) is the full image."""
+
+    x_offset: int
+    y_offset: int
+    height: int
+    width: int
+    do_rectify: bool
+
+
+#: the ROI of a CameraInfo that has none (all zero: the whole image)
+FULL_IMAGE = RegionOfInterest(0, 0, 0, 0, False)
+
+
 @dataclass(frozen=True)
 class CameraInfoMsg:
-    """``sensor_msgs/msg/CameraInfo`` (the fields a pinhole model needs)."""
+    """``sensor_msgs/msg/CameraInfo``: size (px), distortion, K, R, P, binning and ROI."""
 
     stamp_ns: int
     frame_id: str
@@ -141,10 +157,17 @@ class CameraInfoMsg:
     K: np.ndarray
     R: np.ndarray
     P: np.ndarray
+    binning_x: int = 0  # 0 and 1: no binning
+    binning_y: int = 0
+    roi: RegionOfInterest = FULL_IMAGE
+
+
+_BIN_ROI = struct.Struct("<6I")  # binning_x, binning_y, roi x_offset, y_offset, height, width
 
 
 def camera_info(data: memoryview | bytes) -> CameraInfoMsg:
-    """Decode a ``sensor_msgs/msg/CameraInfo`` (binning and ROI are not returned)."""
+    """Decode a ``sensor_msgs/msg/CameraInfo``: header, height, width, distortion_model,
+    d, K, R, P, binning_x, binning_y, roi (x_offset, y_offset, height, width, do_rectify)."""
     c = Cursor(data)
     stamp, frame = c.header()
     h, w = c.unpack(_HW, 4)
@@ -153,7 +176,9 @@ def camera_info(data: memoryview | bytes) -> CameraInfoMsg:
     K = c.f64_fixed(9).reshape(3, 3)
     R = c.f64_fixed(9).reshape(3, 3)
     P = c.f64_fixed(12).reshape(3, 4)
-    return CameraInfoMsg(stamp, frame, h, w, model, d, K, R, P)
+    bx, by, rx, ry, rh, rw = c.unpack(_BIN_ROI, 4)
+    roi = RegionOfInterest(rx, ry, rh, rw, bool(c.u8()))
+    return CameraInfoMsg(stamp, frame, h, w, model, d, K, R, P, bx, by, roi)
 
 
 @dataclass(frozen=True)

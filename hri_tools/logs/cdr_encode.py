@@ -243,6 +243,13 @@ def target_observation(stamp_ns: int, frame_id: str, valid: bool, reason: str, u
     return b
 
 
+def string_message(text: str) -> CdrBuffer:
+    """``std_msgs/msg/String``."""
+    b = CdrBuffer()
+    b.string(text)
+    return b
+
+
 FLOAT32 = 7
 
 

@@ -143,8 +143,10 @@ def _summary_check(report: DoctorReport, path: Path) -> Layout | None:
 
 
 def doctor(path: str | Path, progress: Callable[[int, int], None] | None = None,
-           tolerance_ns: int = DEFAULT_TOLERANCE_NS) -> DoctorReport:
-    """Run every check on the log at ``path`` (not MCAP at all: :class:`LogFormatError`)."""
+           tolerance_ns: int = DEFAULT_TOLERANCE_NS, *, model: Any = None) -> DoctorReport:
+    """Run every check on the log at ``path`` (not MCAP at all: :class:`LogFormatError`);
+    ``model``: the robot the log is of (a :class:`~hri_tools.robot.RobotModel`, its joint
+    names and limits checked; None: the bundled DIA10 stand-in)."""
     path = Path(path)
     report = DoctorReport(str(path))
     if not path.is_file():
@@ -245,7 +247,7 @@ def doctor(path: str | Path, progress: Callable[[int, int], None] | None = None,
     assert end is not None
     _structure_checks(report, layout, end, chunks_ok, bad, by_topic, orphans)
     _encoding_checks(report, layout, by_topic)
-    content_checks(report, by_topic, tolerance_ns)
+    content_checks(report, by_topic, tolerance_ns, model=model)
     metadata_check(report, metadata)
     return report
 

@@ -4,6 +4,7 @@ checks out; :mod:`doctor` runs the pass)."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -30,11 +31,13 @@ def ranges(items: list[str], limit: int = 4) -> str:
                                         else "")
 
 
-def content_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tolerance_ns: int
-                    ) -> None:
+def content_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tolerance_ns: int,
+                   *, model: Any = None) -> None:
     """Add the checks on what the pass found per topic to ``report``: decoding, values,
     monotonic stamps, image encodings, camera_info, labels aligned, then
-    :func:`_joint_checks` (``tolerance_ns``: joint coverage tolerance, ns)."""
+    :func:`_joint_checks` (``tolerance_ns``: joint coverage tolerance, ns; ``model``:
+    the robot the log is of, a :class:`~hri_tools.robot.RobotModel`; None: the
+    bundled DIA10 stand-in)."""
     unknown = [f"{t.topic} ({t.type or 'no schema'})" for t in by_topic.values()
                if t.type not in DECODERS or t.message_encoding != "cdr"]
     errors = [f"{t.topic}: {t.decode_errors} ({t.first_error})"
@@ -108,19 +111,22 @@ def content_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tol
                        "the same stamp")
         else:
             report.add("labels aligned", PASSED, "label images match depth size and stamps")
-    _joint_checks(report, by_topic, tolerance_ns)
+    _joint_checks(report, by_topic, tolerance_ns, model)
 
 
-def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tolerance_ns: int
-                  ) -> None:
+def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tolerance_ns: int,
+                  model: Any = None) -> None:
     """Add the joint-state checks to ``report``: names consistent per topic (and the
     URDF's, when the robot model loads; else a warning says the comparison was
     skipped), and every depth frame having joint states within ``tolerance_ns`` (ns)
     on both sides."""
     js = [t for t in by_topic.values() if t.type == sch.JOINT_STATE]
     urdf: list[str] = []
-    model = None
-    if js:
+    robot = "the DIA10 stand-in" if model is None else \
+        f"the robot of {Path(model.config.urdf).name}" if model.config.urdf else "the robot"
+    if js and model is not None:
+        urdf = list(model.joint_names)
+    elif js:
         try:
             from hri_tools.robot import load_robot
 
@@ -139,7 +145,8 @@ def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tole
         names = next(iter(t.names), ())
         if urdf and list(names) != urdf:
             report.add(f"joint names {name}", WARNED, f"{len(names)} joints, consistent, but "
-                       f"not the {len(urdf)} joints of the DIA10 stand-in in URDF order")
+                       f"not the {len(urdf)} joints of {robot} in URDF order"
+                       + (" (give its --config)" if robot == "the DIA10 stand-in" else ""))
         else:
             report.add(f"joint names {name}", PASSED, f"{len(names)} joints, same in every "
                        "message")

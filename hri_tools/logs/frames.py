@@ -44,7 +44,10 @@ JOINT_MARGIN_NS = 1_000_000_000
 
 @dataclass(frozen=True)
 class DepthFrame:
-    """One depth image: ``depth_mm`` is a read-only (H, W) uint16 view (mm, 0 = none).
+    """One depth image (read-only ``depth``) with the joint state at its stamp.
+
+    ``depth`` (H, W) is uint16 millimetres or float32 metres (0 = no reading), as
+    :func:`~hri_tools.logs.images.depth_array` gives it.
 
     ``joints`` is the joint state at ``stamp_ns`` (``joints.matched`` False, with a
     reason, when no sample lies within the tolerance on both sides), or None when
@@ -55,8 +58,14 @@ class DepthFrame:
     stamp_ns: int
     log_time_ns: int
     frame_id: str
-    depth_mm: np.ndarray
+    depth: np.ndarray
     joints: JointMatch | None
+
+    @property
+    def depth_mm(self) -> np.ndarray:
+        """:attr:`depth` under its former name (uint16 mm unless a ``depth_scale`` other
+        than 0.001 was given or the image is 32FC1: then float32 metres)."""
+        return self.depth
 
     @property
     def matched(self) -> bool:
@@ -68,11 +77,14 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
                       joints_topic: str | None = sch.JOINT_STATES_TOPIC,
                       start_ns: int | None = None, end_ns: int | None = None,
                       tolerance_ns: int = DEFAULT_TOLERANCE_NS,
-                      require_camera_info: bool = True) -> Iterator[DepthFrame]:
+                      require_camera_info: bool = True,
+                      depth_scale: float | None = None) -> Iterator[DepthFrame]:
     """Depth frames of ``topic`` (log time in [start_ns, end_ns)) with joint states.
 
     ``joints_topic=None`` reads frames alone. The image topic must have its
-    ``camera_info`` sibling unless ``require_camera_info`` is False.
+    ``camera_info`` sibling unless ``require_camera_info`` is False. ``depth_scale``
+    (m per unit of a 16UC1 image; None: millimetres) as in
+    :func:`~hri_tools.logs.images.depth_array`.
     """
     reader.topic(topic, sch.IMAGE)
     if require_camera_info:
@@ -83,10 +95,10 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
             raise LogTopicError(f"{reader.path}: image topic {topic} has no camera_info "
                                 f"({info_topic} missing)")
     if joints_topic is None:
-        yield from _frames_alone(reader, topic, start_ns, end_ns)
+        yield from _frames_alone(reader, topic, start_ns, end_ns, depth_scale)
         return
     reader.topic(joints_topic, sch.JOINT_STATE)
-    mt = _Matcher(reader, topic, joints_topic, tolerance_ns)
+    mt = _Matcher(reader, topic, joints_topic, tolerance_ns, depth_scale)
     lo = None if start_ns is None else start_ns - JOINT_MARGIN_NS
     hi = None if end_ns is None else end_ns + JOINT_MARGIN_NS
 
@@ -128,8 +140,8 @@ def iter_depth_frames(reader: LogReader, topic: str = sch.DEPTH_TOPIC, *,
     yield from mt.emit()
 
 
-def _frames_alone(reader: LogReader, topic: str, start_ns: int | None, end_ns: int | None
-                  ) -> Iterator[DepthFrame]:
+def _frames_alone(reader: LogReader, topic: str, start_ns: int | None, end_ns: int | None,
+                  depth_scale: float | None) -> Iterator[DepthFrame]:
     """Depth frames without joints: the compiled scan on an indexed log, else the library."""
     info = reader.topic(topic)
     chunks = chunk_groups(reader, [topic], start_ns, end_ns)
@@ -140,16 +152,17 @@ def _frames_alone(reader: LogReader, topic: str, start_ns: int | None, end_ns: i
                     for g in (groups[topic],) for i in range(len(g.log_time)))
     for k, m in enumerate(messages):
         msg = reader.decode(info, m)
-        yield DepthFrame(k, msg.stamp_ns, m.log_time, msg.frame_id, depth_array(msg, topic),
-                         None)
+        yield DepthFrame(k, msg.stamp_ns, m.log_time, msg.frame_id,
+                         depth_array(msg, topic, depth_scale=depth_scale), None)
 
 
 class _Matcher:
     """Frames waiting for the joint samples that bracket them (module doc)."""
 
     def __init__(self, reader: LogReader, topic: str, joints_topic: str,
-                 tolerance_ns: int) -> None:
+                 tolerance_ns: int, depth_scale: float | None) -> None:
         self.reader = reader
+        self.depth_scale = depth_scale
         self.topic = topic
         self.joints_topic = joints_topic
         self.js = reader.topic(joints_topic, sch.JOINT_STATE)
@@ -187,7 +200,7 @@ class _Matcher:
         pile up (joint states logged far behind the images)."""
         msg = self.reader.decode(self.depth, m)
         self.pending.append((msg.stamp_ns, m.log_time, msg.frame_id,
-                             depth_array(msg, self.topic)))
+                             depth_array(msg, self.topic, depth_scale=self.depth_scale)))
         if len(self.pending) > MAX_PENDING and not self.preloaded:
             self.stream = _preload(self.reader, self.joints_topic, self.tolerance_ns)
             self.preloaded = True

@@ -16,7 +16,8 @@ import numpy as np
 
 from hri_tools.logs import mcap_read as mr
 from hri_tools.logs import schemas as sch
-from hri_tools.logs.errors import LogError
+from hri_tools.logs.errors import LogError, LogTopicError
+from hri_tools.logs.images import camera_model
 from hri_tools.logs.reader import LogReader
 
 
@@ -40,7 +41,11 @@ class TopicSummary:
 
 @dataclass
 class CameraSummary:
-    """A CameraInfo topic's pinhole model (first message)."""
+    """A CameraInfo topic's camera (first message): size (px) and K (px) of its images'
+    pixels (binning and ROI applied; as logged when they cannot be), the distortion
+    model and D as logged, binning (x, y) and ROI (px of the full sensor, as logged).
+    ``readable`` False, with the one-line reason in ``refused``, for a camera the tools
+    do not read images with (e.g. a fisheye, ``equidistant`` with D ≠ 0)."""
 
     topic: str
     frame_id: str
@@ -52,6 +57,10 @@ class CameraSummary:
     cy: float
     distortion_model: str
     distortion: list[float]
+    readable: bool = True
+    refused: str = ""
+    binning: list[int] = field(default_factory=lambda: [1, 1])
+    roi: dict[str, int | bool] = field(default_factory=dict)
 
 
 @dataclass
@@ -75,8 +84,47 @@ class LogInfo:
     joint_names: list[str] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return asdict(self)
+        """JSON-ready dict. No JSON inside strings: a metadata value that is a JSON
+        object or array (``task``, ``obstacles``, ``versions`` ...) is moved, decoded,
+        from ``metadata`` to ``metadata_decoded`` (same record and key); every other
+        value stays in ``metadata`` as the text it is."""
+        out = asdict(self)
+        raw, decoded = split_json_metadata(self.metadata)
+        out["metadata"] = raw
+        out["metadata_decoded"] = decoded
+        return out
+
+
+def split_json_metadata(metadata: dict[str, dict[str, str]]
+                        ) -> tuple[dict[str, dict[str, str]], dict[str, dict[str, Any]]]:
+    """``metadata`` (record → key → text) split into the plain texts and the values
+    that are JSON objects or arrays, decoded (a record appears in the second only if
+    it has one). A text that merely parses as a JSON scalar (``"0"``, ``"true"``)
+    stays a text: only the writer knows whether it meant a number."""
+    raw: dict[str, dict[str, str]] = {}
+    decoded: dict[str, dict[str, Any]] = {}
+    for name, data in metadata.items():
+        raw[name] = {}
+        for key, text in data.items():
+            value = _json_container(text)
+            if value is None:
+                raw[name][key] = text
+            else:
+                decoded.setdefault(name, {})[key] = value
+    return raw, decoded
+
+
+def _json_container(text: str) -> dict[str, Any] | list[Any] | None:
+    """``text`` decoded when it is a JSON object or array, else None."""
+    import json
+
+    if not text.lstrip().startswith(("{", "[")):
+        return None
+    try:
+        value = json.loads(text)
+    except ValueError:
+        return None
+    return value if isinstance(value, (dict, list)) else None
 
 
 def topic_times(r: LogReader) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -107,6 +155,27 @@ def topic_times(r: LogReader) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         order = np.argsort(times, kind="stable")
         out[name] = (times[order], sizes[order])
     return out
+
+
+def camera_summary(r: LogReader, topic: str) -> CameraSummary:
+    """The first CameraInfo of ``topic`` described, whether or not the tools can read
+    images with it (info describes any log): K alone (``CameraModel.pinhole``), and
+    what :func:`~hri_tools.logs.images.camera_model` refuses in ``refused``."""
+    _, msg = next(r.decoded(topic))
+    d = [float(x) for x in msg.d]
+    binning, roi = [max(msg.binning_x, 1), max(msg.binning_y, 1)], msg.roi._asdict()
+    try:
+        cam = camera_model(msg, topic)
+    except LogTopicError as exc:  # K as logged
+        K = msg.K
+        return CameraSummary(topic, msg.frame_id, msg.width, msg.height, float(K[0, 0]),
+                             float(K[1, 1]), float(K[0, 2]), float(K[1, 2]),
+                             msg.distortion_model, d, readable=False, refused=str(exc),
+                             binning=binning, roi=roi)
+    c = cam.pinhole
+    return CameraSummary(topic, msg.frame_id, c.width, c.height, c.fx, c.fy, c.cx, c.cy,
+                         msg.distortion_model, d, readable=cam.lens is not None,
+                         refused=cam.refused, binning=binning, roi=roi)
 
 
 def log_info(path: str | Path) -> LogInfo:
@@ -144,12 +213,8 @@ def log_info(path: str | Path) -> LogInfo:
                 ts.encoding, ts.frame_id = msg.encoding, msg.frame_id
                 ts.width, ts.height = msg.width, msg.height
             elif t.type == sch.CAMERA_INFO and t.count:
-                cam = r.camera_info(name)
-                c = cam.camera
-                info.cameras.append(CameraSummary(name, cam.frame_id, c.width, c.height, c.fx,
-                                                  c.fy, c.cx, c.cy, cam.distortion_model,
-                                                  [float(x) for x in cam.d]))
-                ts.frame_id = cam.frame_id
+                info.cameras.append(camera_summary(r, name))
+                ts.frame_id = info.cameras[-1].frame_id
             elif t.type == sch.JOINT_STATE and t.count and info.joint_names is None:
                 _, msg = next(r.decoded(name))
                 info.joint_names = list(msg.names)

@@ -5,8 +5,8 @@ separators, ``MSG: pkg/Type`` headers), generated with ``rosbags.typesys``
 (``generate_msgdef``) and kept here as text so that writing a log does not
 import rosbags (start-up time); ``tests/logs/test_logs_schemas.py`` checks that
 each equals what the ROS 2 Humble and Jazzy typestores generate. Plus the
-project's own ``hri_msgs/msg/TargetObservation`` (tested to parse and regenerate
-the same with rosbags).
+project's own ``hri_msgs/msg/TargetObservation`` and ``hri_msgs/msg/ControlStatus``
+(tested to parse and regenerate the same with rosbags).
 """
 
 from __future__ import annotations
@@ -242,6 +242,69 @@ float64 y
 float64 z
 """
 
+STRING = "std_msgs/msg/String"
+
+_STRING_TEXT = """\
+string data
+"""
+
+CONTROL_STATUS = "hri_msgs/msg/ControlStatus"
+
+_CONTROL_STATUS_TEXT = """\
+# One control cycle of a replay (hri project type, see docs/log-format.md).
+# Distances in m, NaN when not measured (no obstacle point, no ground truth).
+# d_min_cloud_m: smallest link clearance from the cloud (eta - link radius, over the
+# link segments), the null-space repulsion acts below eta_lim_m; eta_min_m: smallest
+# link-axis distance eta; d_ee_cloud_m: end effector to the nearest obstacle point,
+# the end-effector repulsion acts below rho_m; d_min_truth_m: true robot-obstacle
+# distance (latest 20 Hz ground-truth sample); position_error_m: |e_p|;
+# orientation_error_rad: 2 asin |e_o|; beta_rad, gamma_rad: Algorithm I's angles (NaN
+# when it did not run); velocity_scale: the factor u was scaled by (1: none).
+# status: the cycle's flag mask (hri_tools.control.status.Status), one bool per flag.
+# qdot_cmd: commanded joint velocities u, one per name of joint_names (the controlled
+# chain's joints) in that order: rad/s for a revolute joint, m/s for a prismatic one
+# (the one field whose name carries no unit: a joint's unit is its type's).
+# clearance_m: eta - radius per link segment, one per name of segment_names.
+std_msgs/Header header
+float64 tau_s
+float64 d_min_cloud_m
+float64 eta_min_m
+float64 d_ee_cloud_m
+float64 d_min_truth_m
+float64 rho_m
+float64 eta_lim_m
+float64 position_error_m
+float64 orientation_error_rad
+float64 beta_rad
+float64 gamma_rad
+float64 manipulability
+float64 velocity_scale
+int32 waypoint
+uint32 status
+bool near_joint_limit
+bool link_obstacle
+bool ee_obstacle
+bool regulating
+bool direction_changed
+bool velocity_scaled
+bool joint_bound
+bool waypoint_reached
+bool singular_stop
+bool invalid_value
+string[] joint_names
+float64[] qdot_cmd
+string[] segment_names
+float64[] clearance_m
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
 #: ros2msg schema text of each message type, by type name.
 SCHEMAS: dict[str, str] = {
     IMAGE: _IMAGE_TEXT,
@@ -252,6 +315,8 @@ SCHEMAS: dict[str, str] = {
     POSE_ARRAY: _POSE_ARRAY_TEXT,
     POINT_CLOUD2: _POINT_CLOUD2_TEXT,
     TARGET_OBSERVATION: _TARGET_OBSERVATION_TEXT,
+    STRING: _STRING_TEXT,
+    CONTROL_STATUS: _CONTROL_STATUS_TEXT,
 }
 
 SCHEMA_ENCODING = "ros2msg"
@@ -271,6 +336,10 @@ GT_RGB_CAMERA_POSE_TOPIC = "/ground_truth/rgb_camera_pose"
 GT_LABELS_TOPIC = "/ground_truth/labels"
 GT_OBSTACLES_TOPIC = "/ground_truth/obstacles"
 TARGET_TOPIC = "/calibration/target"
+ROBOT_DESCRIPTION_TOPIC = "/robot_description"
+#: Latched topics (transient local, as robot_state_publisher's): a topic is latched when
+#: its name ends with one of these (``/avoidance/tf_static`` too).
+LATCHED_TOPICS = (TF_STATIC_TOPIC, ROBOT_DESCRIPTION_TOPIC)
 
 DEPTH_FRAME = "camera_depth_optical_frame"
 RGB_FRAME = "camera_rgb_optical_frame"
@@ -281,6 +350,18 @@ METADATA_NAME = "hri"
 FORMAT_VERSION = "1"
 #: Metadata record written by ``LogWriter.close`` (``status``: complete|interrupted|failed).
 STATUS_METADATA_NAME = "hri_recording"
+
+#: Channel metadata of a latched topic (``/robot_description``, ``/tf_static``): the
+#: ``offered_qos_profiles`` rosbag2's MCAP storage (Humble) writes for a publisher with
+#: robot_state_publisher's QoS: keep last (1), depth 1, reliable (1), transient local (1),
+#: automatic liveliness (1), infinite deadline, lifespan and lease (rmw's 2^63 - 1 ns).
+LATCHED_QOS = {"offered_qos_profiles": (
+    "- history: 1\n  depth: 1\n  reliability: 1\n  durability: 1\n"
+    "  deadline:\n    sec: 9223372036\n    nsec: 854775807\n"
+    "  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n"
+    "  liveliness: 1\n"
+    "  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n"
+    "  avoid_ros_namespace_conventions: false")}
 
 #: Image encodings: name -> (numpy dtype, channels).
 IMAGE_ENCODINGS: dict[str, tuple[str, int]] = {

@@ -14,7 +14,7 @@ import contextlib
 import os
 import signal
 import threading
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from types import FrameType, TracebackType
 from typing import Any
@@ -26,9 +26,9 @@ from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.logs import cdr_encode as cdr
 from hri_tools.logs import cdr_tf
 from hri_tools.logs import schemas as sch
-from hri_tools.logs.cdr_tf import EncodedSeries
 from hri_tools.logs.errors import LogWriteError, RecordingInterrupted
 from hri_tools.logs.mcap_write import ChunkedMcapWriter
+from hri_tools.logs.robot_tf import RobotWrites
 from hri_tools.logs.writer_checks import (
     check_camera_info,
     check_image,
@@ -38,6 +38,7 @@ from hri_tools.logs.writer_checks import (
     check_transforms,
     pointcloud_columns,
 )
+from hri_tools.logs.writer_series import SeriesWrites
 
 PARTIAL_SUFFIX = ".partial"
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -63,7 +64,7 @@ def _encoded_tf(stamps: Sequence[int], transforms: Sequence[tuple[str, str, np.n
     return _Encoded(cdr_tf.tf_message(stamps, transforms))
 
 
-class LogWriter:
+class LogWriter(SeriesWrites, RobotWrites):
     """Record a log (context manager); see ``docs/log-format.md`` for topics and types.
 
     ``metadata`` becomes the ``hri`` metadata record (``format_version`` and
@@ -72,7 +73,9 @@ class LogWriter:
     file (kept at :attr:`partial`, never renamed onto ``path``), then raise
     :class:`RecordingInterrupted` in the recording loop (after the write in progress,
     if any). Timestamps are integer ns;
-    ``log_time_ns`` (time of receipt) defaults to the header stamp.
+    ``log_time_ns`` (time of receipt) defaults to the header stamp. Bulk series and
+    strings (:class:`~hri_tools.logs.writer_series.SeriesWrites`) and the robot
+    (:class:`~hri_tools.logs.robot_tf.RobotWrites`) are written by its mixins.
     """
 
     def __init__(self, path: str | Path, metadata: Mapping[str, str] | None = None,
@@ -89,6 +92,7 @@ class LogWriter:
         self._schema_ids: dict[str, int] = {}
         self._sequence: dict[int, int] = {}
         self._names_cache: dict[tuple[str, ...], bytes] = {}
+        self._latched: set[str] = set()
         meta = {"format_version": sch.FORMAT_VERSION, "hri_version": __version__}
         meta.update(check_string_map(sch.METADATA_NAME, metadata or {}))
         if handle_signals and threading.current_thread() is not threading.main_thread():
@@ -185,7 +189,24 @@ class LogWriter:
 
     # -- plumbing --------------------------------------------------------------------
 
+    @contextlib.contextmanager
+    def _writing(self) -> Iterator[None]:
+        """Around every write: refused once closed; a signal received meanwhile
+        finishes the file after it (:meth:`_on_signal`), unless the write raised."""
+        if self._closed:
+            raise LogWriteError(f"{self.path}: writer is closed")
+        self._busy = True
+        try:
+            yield
+        finally:
+            self._busy = False
+        if self._pending_signal is not None:
+            self._finish_interrupted()
+
     def _channel(self, topic: str, type_name: str) -> int:
+        """The channel of ``topic`` (registered on first use; a topic ending with one of
+        :data:`schemas.LATCHED_TOPICS`, ``/avoidance/tf_static`` too, or written by
+        ``write_string(latched=True)`` with the latched QoS, :data:`schemas.LATCHED_QOS`)."""
         known = self._topics.get(topic)
         if known is not None:
             if known[0] != type_name:
@@ -198,17 +219,16 @@ class LogWriter:
         if schema_id is None:
             schema_id = self._schema_ids[type_name] = self._mcap.register_schema(
                 type_name, sch.SCHEMA_ENCODING, sch.SCHEMAS[type_name].encode())
-        channel_id = self._mcap.register_channel(topic, sch.MESSAGE_ENCODING, schema_id)
+        latched = topic in self._latched or topic.endswith(sch.LATCHED_TOPICS)
+        channel_id = self._mcap.register_channel(topic, sch.MESSAGE_ENCODING, schema_id,
+                                                 sch.LATCHED_QOS if latched else None)
         self._topics[topic] = (type_name, channel_id)
         self._sequence[channel_id] = 0
         return channel_id
 
     def _write(self, topic: str, type_name: str, stamp_ns: int, log_time_ns: int | None,
                build: Any, *args: Any) -> None:
-        if self._closed:
-            raise LogWriteError(f"{self.path}: writer is closed")
-        self._busy = True
-        try:
+        with self._writing():
             channel_id = self._channel(topic, type_name)
             buf: cdr.CdrBuffer = build(*args)
             log_time = int(stamp_ns if log_time_ns is None else log_time_ns)
@@ -217,10 +237,6 @@ class LogWriter:
             self._sequence[channel_id] += 1
             self._mcap.add_message(channel_id, log_time, log_time, buf.parts, buf.size,
                                    self._sequence[channel_id])
-        finally:
-            self._busy = False
-        if self._pending_signal is not None:
-            self._finish_interrupted()
 
     # -- typed helpers ---------------------------------------------------------------
 
@@ -262,15 +278,23 @@ class LogWriter:
 
     def write_camera_info(self, stamp_ns: int, camera: PinholeCamera, frame_id: str,
                           topic: str, log_time_ns: int | None = None, *,
-                          distortion: Any = None, distortion_model: str = "plumb_bob",
+                          distortion: Any = None, distortion_model: str | None = None,
                           P: Any = None) -> None:
-        """A ``CameraInfo``: K from ``camera``, R = I, P = [K | 0] unless given (3x4),
-        ``distortion`` coefficients (default: 5 zeros, the synthetic sensor)."""
+        """A ``CameraInfo``: K from ``camera``, R = I, P = [K | 0] unless given (3x4).
+        ``distortion`` coefficients and ``distortion_model`` default to the camera's
+        own (a :class:`~hri_tools.geometry.distortion.DistortedCamera`'s model and D),
+        else ``plumb_bob`` with 5 zeros (a pinhole camera, the synthetic sensor)."""
         if not isinstance(camera, PinholeCamera):
             raise LogWriteError(f"{topic}: camera must be a PinholeCamera, "
                                 f"got {type(camera).__name__}")
         K = camera.K
         P = np.hstack([K, np.zeros((3, 1))]) if P is None else np.asarray(P, dtype=float)
+        own_d = getattr(camera, "d", None) if camera.distorted else None
+        if distortion is None:
+            distortion = own_d
+        if distortion_model is None:
+            distortion_model = getattr(camera, "model", "plumb_bob") if own_d is not None \
+                else "plumb_bob"
         d = np.zeros(5) if distortion is None else np.asarray(distortion, dtype=float).ravel()
         if P.shape != (3, 4):
             raise LogWriteError(f"{topic}: P must be 3x4, got {P.shape}")
@@ -318,26 +342,6 @@ class LogWriter:
         self._write(topic, sch.TF_MESSAGE, stamp_ns, log_time_ns, _encoded_tf, stamps,
                     checked)
 
-    def encode_tf_series(self, stamps_ns: Sequence[int] | np.ndarray,
-                         frames: Sequence[tuple[str, str]], transforms: np.ndarray, *,
-                         static: bool = False, log_times_ns: Sequence[int] | None = None,
-                         topic: str | None = None) -> EncodedSeries:
-        """M ``TFMessage`` s of the same (parent, child) ``frames``, encoded in one pass
-        (same bytes as :meth:`write_tf`, without its per-transform cost); write them with
-        :meth:`write_encoded`. ``transforms``: (M, n, 4, 4) pose of each child in its
-        parent, or (M, n, 7) ROS poses (x, y, z, qx, qy, qz, qw) copied as they are;
-        message m and its transforms are stamped ``stamps_ns[m]``."""
-        topic = topic or (sch.TF_STATIC_TOPIC if static else sch.TF_TOPIC)
-        return cdr_tf.encode_tf_series(stamps_ns, frames, transforms, topic=topic,
-                                       log_times_ns=log_times_ns)
-
-    def write_encoded(self, series: EncodedSeries, index: int | slice = slice(None)) -> None:
-        """Write message ``index`` (or a slice, default all) of ``series``."""
-        picked = range(len(series.rows))[index]
-        for k in ([picked] if isinstance(picked, int) else picked):
-            self._write(series.topic, series.type_name, series.stamps_ns[k],
-                        series.log_times_ns[k], _Encoded, series.rows[k])
-
     def write_pose(self, topic: str, stamp_ns: int, frame_id: str, T: np.ndarray,
                    log_time_ns: int | None = None) -> None:
         """A ``PoseStamped``: pose T (4x4, or a (7,) ROS pose copied as it is) of a frame in
@@ -383,12 +387,5 @@ class LogWriter:
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """An extra MCAP metadata record (string map)."""
-        if self._closed:
-            raise LogWriteError(f"{self.path}: writer is closed")
-        self._busy = True
-        try:
+        with self._writing():
             self._mcap.add_metadata(str(name), check_string_map(name, data))
-        finally:
-            self._busy = False
-        if self._pending_signal is not None:
-            self._finish_interrupted()

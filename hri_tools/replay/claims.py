@@ -43,22 +43,27 @@ CLAIMS: dict[str, tuple[str, ...]] = {
 
 
 def _near(m: dict[str, Any]) -> float:
-    return m["min_link_distance"]["value"] if m["min_link_distance"] else math.inf
+    """The run's minimum η (m; inf when no obstacle was seen)."""
+    v = m["min_link_eta_m"]
+    return math.inf if v is None else float(v)
 
 
 def _task_end(m: dict[str, Any]) -> float:
-    if m["task"] == "waypoints" and m["waypoints"]["reached"] == m["waypoints"]["count"]:
-        return float(m["waypoints"]["times"][-1])
-    return float(m["simulated_s"])
+    """When the task ends (s): its last waypoint, or the end of the run."""
+    wp = m.get("waypoints")
+    if wp and wp["reached"] == wp["count"] and wp["times_s"]:
+        return float(wp["times_s"][-1])
+    return float(m["start_s"] + m["duration_s"])
 
 
 def _switch_peaks(m: dict[str, Any]) -> tuple[list[float], float]:
     """‖e_p‖'s peak (m) within SWITCH_WINDOW after each switch, and the 95th
     percentile (m) of ‖e_p‖ away from every switch (after START), from the 50 Hz
     series; NaN when a part has no sample."""
-    t = np.asarray(m["series"]["t"], dtype=float)
-    e = np.asarray(m["series"]["position_error"], dtype=float)
-    ts = np.array([float(s["t"]) for s in m["switches"]])
+    t = np.asarray(m["series"]["t_s"], dtype=float)
+    e = np.asarray([np.nan if v is None else v for v in m["series"]["position_error_m"]],
+                   dtype=float)
+    ts = np.array([float(s["t_s"]) for s in m["switches"]])
     peaks = []
     near = np.zeros(len(t), dtype=bool)
     for x in ts:
@@ -99,7 +104,7 @@ def run_claims(name: str, runs: dict[str, Any],
 
     for text in texts:
         if text.startswith("the task was completed"):
-            m = a.get("waypoints", {})
+            m = a.get("waypoints") or {}
             out.append(_claim(text, a["task_completed"],
                               f"{m.get('reached', 0)}/{m.get('count', 0)} waypoints"))
         elif text.startswith("the links kept farther"):
@@ -146,9 +151,9 @@ def run_claims(name: str, runs: dict[str, Any],
                               stopped[0] or "not stopped"))
     if name != "singular":
         for label, m in (("with", a), ("without", b)):
-            t = m["min_link_distance"]["t"] if m["min_link_distance"] else math.nan
+            t = math.nan if m["min_link_eta_t_s"] is None else float(m["min_link_eta_t_s"])
             end = _task_end(m)
-            if m["task"] == "waypoints":  # after the start pose, before the last waypoint
+            if m["task"]["type"] == "waypoints":  # after the start pose, before the last waypoint
                 ok, until = START < t <= end, f"task until {end:.2f} s"
             else:  # a circle runs to the end: a minimum inside the run, not at its ends
                 ok = START < t < end - END
@@ -157,7 +162,7 @@ def run_claims(name: str, runs: dict[str, Any],
             out.append(_claim(f"(test) the nearest approach comes while the task runs, {label} "
                               "avoidance", ok, f"at {t:.2f} s, {until}"))
     if name in ("sim5", "sim6"):
-        d = a["min_ee_obstacle_distance"]
+        d = a["min_ee_obstacle_distance_m"]
         out.append(_claim("(test) an obstacle comes within ρ/3 = 0.2 m of the EE",
                           d is not None and d < NEAR_EE,
                           "no obstacle seen" if d is None else f"nearest {d:.3f} m"))
@@ -186,14 +191,6 @@ def _farther(ta: float | None, tb: float | None) -> bool:
     return ta is not None and tb is not None and ta > tb
 
 
-def _replay_task_end(m: dict[str, Any]) -> float:
-    """When a replay's task ends (s): its last waypoint, or the end of the replay."""
-    wp = m.get("waypoints")
-    if wp and wp["reached"] == wp["count"] and wp["times"]:
-        return float(wp["times"][-1])
-    return float(m["start_s"] + m["replayed_s"])
-
-
 def experiment_claims(name: str, runs: dict[str, Any]) -> list[dict[str, Any]]:
     """Whether one experiment's replay (``runs``: its ``avoidance`` and
     ``no_avoidance`` metrics) shows :data:`EXPERIMENT_CLAIMS` ``[name]`` and
@@ -203,24 +200,24 @@ def experiment_claims(name: str, runs: dict[str, Any]) -> list[dict[str, Any]]:
     a, b = runs.get("avoidance"), runs.get("no_avoidance")
     if name not in EXPERIMENT_CLAIMS or a is None or b is None:
         return []
-    ga, gb = a.get("ground_truth") or {}, b.get("ground_truth") or {}
-    ta, tb = ga.get("min_robot_obstacle"), gb.get("min_robot_obstacle")
+    ta = a["true_min_robot_obstacle_distance_m"]
+    tb = b["true_min_robot_obstacle_distance_m"]
     if name == "exp1":
         ok = _farther(ta, tb) and a["task_completed"]
         how = f"true min {_mm(ta)} with, {_mm(tb)} without; final ‖e_p‖ " \
-              f"{_mm(a['position_error']['final'])}"
+              f"{_mm(a['position_error_final_m'])}"
     elif name == "exp2":
         wp = a["waypoints"]
         ok = wp["reached"] == wp["count"] == 4
-        how = f"{wp['reached']}/{wp['count']} at {', '.join(f'{x:.2f}' for x in wp['times'])} s"
+        how = f"{wp['reached']}/{wp['count']} at {', '.join(f'{x:.2f}' for x in wp['times_s'])} s"
     else:
         ok = a["switch_count"] >= 2 and a["task_completed"]
         how = f"{a['switch_count']} switches, {a['regulating_s']:.1f} s regulating, final " \
-              f"‖e_p‖ {_mm(a['position_error']['final'])}"
+              f"‖e_p‖ {_mm(a['position_error_final_m'])}"
     out = [_claim(EXPERIMENT_CLAIMS[name], ok, how),
            _claim("the operator is kept farther than without avoidance", _farther(ta, tb),
                   f"{_mm(ta)} against {_mm(tb)}")]
-    t_near, end = ga.get("t_min"), _replay_task_end(a)
+    t_near, end = a["true_min_robot_obstacle_t_s"], _task_end(a)
     start = float(a["start_s"]) + START
     out.append(_claim("(test) the nearest approach comes while the task runs",
                       t_near is not None and start < t_near <= end,
@@ -228,8 +225,9 @@ def experiment_claims(name: str, runs: dict[str, Any]) -> list[dict[str, Any]]:
                       + f", task until {end:.2f} s"))
     mins = a["local_minima"]
     resumed = bool(mins) and a["task_completed"] and (
-        "waypoints" not in a or a["waypoints"]["times"][-1] >= mins[-1]["end"])
-    how = ("; ".join(f"{e['start']:.2f}-{e['end']:.2f} s, {1e3 * e['error']:.1f} mm short"
+        not a.get("waypoints") or a["waypoints"]["times_s"][-1] >= mins[-1]["end_s"])
+    how = ("; ".join(f"{e['start_s']:.2f}-{e['end_s']:.2f} s, "
+                     f"{1e3 * e['error_m']:.1f} mm short"
                      for e in mins) or "none detected")
     out.append(_claim(MINIMA, resumed, how))
     return out

@@ -129,7 +129,7 @@ class CompiledCycles:
         self.idx = np.ascontiguousarray(loop.idx, dtype=np.int64)
 
     def run(self, n: int) -> Array:
-        """Up to ``n`` cycles; returns the configurations (K, 15) before each command
+        """Up to ``n`` cycles; returns the configurations (K, n) before each command
         of the K ≤ n cycles run (K = 0 when the next cycle must run in Python)."""
         ctl = self.loop.controller
         kernel = ctl.kernel() if n > 0 else None

@@ -1,111 +1,104 @@
-"""The replay's figure set (PNG): end-effector position and reference, errors,
-distances to obstacles (cloud and ground truth), Cartesian and joint control.
-One or two runs (with / without avoidance, or two methods) share each figure.
+"""The replay's figure set (:data:`NAMES`): the end-effector position and its
+reference, the tracking errors, the distances to obstacles with their thresholds
+and the with-minus-without difference, the Cartesian and the joint control
+(:mod:`figure_panels`, shared with ``hri simulate``), and the robot among the
+cloud at the closest approach (:mod:`snapshot_figure`).
 
-The figures have fixed margins (:data:`MARGINS`) instead of matplotlib's tight
-layout, which draws each figure a second time to measure it (half the figures'
-cost in ``hri replay``)."""
+One or more runs (with / without avoidance, or the filter methods) share each
+figure. Times are seconds from the log's first joint state (the clock of
+``--start`` and ``--end``)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
-from hri_tools.plotting import save_png
-from hri_tools.replay.run import ReplayRun
+from hri_tools.replay import figure_style as fs
+from hri_tools.replay.figure_panels import (
+    FigureRun,
+    cartesian_figure,
+    distances_figure,
+    ee_position_figure,
+    errors_figure,
+    joints_figure,
+)
 
 if TYPE_CHECKING:  # matplotlib loads only when a figure is drawn
-    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-#: Subplot margins (figure fractions) that fit the labels, titles and legends below.
-MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.09, "top": 0.92, "hspace": 0.12}
+    from hri_tools.replay.run import ReplayRun
+
+Array = NDArray[np.float64]
+
+#: The figure files of a replay, in the order :func:`plot_replay` writes them.
+NAMES = ("ee_position", "errors", "distances", "cartesian_control", "joint_control",
+         "snapshot")
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    fig.subplots_adjust(**MARGINS)
-    return save_png(fig, path, tight=False)
+def replay_time(run: ReplayRun, t: Array) -> Array:
+    """Times ``t`` (s, the replay's clock) as seconds from the log's first joint
+    state, the clock of ``--start`` and ``--end``."""
+    return np.asarray(t, dtype=float) - run.t0 + (run.options.start or 0.0)
 
 
-def _switch_marks(ax: Axes, run: ReplayRun) -> None:
-    for s in run.switches:
-        ax.axvline(float(s["t"]), color="0.6", lw=0.6, ls="--" if s["regulating"] else ":")
+def no_obstacle_message(run: ReplayRun) -> str:
+    """What a distance figure says when the run saw no obstacle."""
+    if run.options.start is not None or run.options.end is not None:
+        return "no obstacle in this time range"
+    return "no obstacle in this log"
 
 
-def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path) -> list[Path]:
-    """Write the figure set for ``runs`` into ``out_dir``; returns the paths."""
-    import matplotlib
+def chain_joint_names(run: ReplayRun) -> tuple[str, ...]:
+    """The names of the controlled chain's joints, in the order of ``u``."""
+    from hri_tools.robot import load_robot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    return load_robot(run.robot).chain(run.chain).joint_names
 
-    out = Path(out_dir)
-    paths = []
-    styles = ("-", "--", ":")
-    # 1. end-effector position and reference
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    for r, ls in zip(runs, styles, strict=False):
-        t, p, pd = r.records["t"], r.records["p"], r.records["p_d"]
-        for i, ax in enumerate(axes):
-            ax.plot(t, p[:, i], ls, label=f"p ({r.label})")
-            ax.plot(t, pd[:, i], ls, color="k", lw=0.8, label=f"p_d ({r.label})")
-            ax.set_ylabel("xyz"[i] + " (m)")
-    axes[0].legend(fontsize=7, ncol=2)
-    axes[-1].set_xlabel("t (s)")
-    fig.suptitle("End-effector position and reference")
-    paths.append(_save(fig, out / "ee_position.png"))
-    # 2. errors
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for r, ls in zip(runs, styles, strict=False):
-        t = r.records["t"]
-        axes[0].plot(t, np.linalg.norm(r.records["e_p"], axis=1) * 1e3, ls, label=r.label)
-        axes[1].plot(t, np.linalg.norm(r.records["e_o"], axis=1), ls, label=r.label)
-        _switch_marks(axes[0], r)
-    axes[0].set_ylabel("‖e_p‖ (mm)")
-    axes[1].set_ylabel("‖e_o‖ (3.17)")
-    axes[1].set_xlabel("t (s)")
-    axes[0].legend(fontsize=8)
-    fig.suptitle("Position and orientation errors (dashed: switch to regulation)")
-    paths.append(_save(fig, out / "errors.png"))
-    # 3. distances
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for r, ls in zip(runs, styles, strict=False):
-        t = r.records["t"]
-        eta = r.records["eta"]
-        if eta.size:
-            clear = np.min(eta - r.segment_radii[None, :], axis=1)
-            ax.plot(t, np.where(np.isfinite(clear), clear, np.nan), ls,
-                    label=f"links, from the cloud ({r.label})")
-        d = r.records["d_ee"]
-        ax.plot(t, np.where(np.isfinite(d), d, np.nan), ls, lw=0.8,
-                label=f"end effector, from the cloud ({r.label})")
-        if r.truth_t.size:
-            ax.plot(r.truth_t, r.truth_min_robot, ls, lw=1.6,
-                    label=f"robot, ground truth ({r.label})")
-    ax.axhline(0.0, color="k", lw=0.5)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("distance (m)")
-    ax.legend(fontsize=7)
-    ax.set_title("Minimum distance robot-obstacle")
-    paths.append(_save(fig, out / "distances.png"))
-    # 4. control signals
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for r, ls in zip(runs, styles, strict=False):
-        t = r.records["t"]
-        axes[0].plot(t, np.linalg.norm(r.records["v_p"], axis=1), ls, label=f"‖v_p‖ {r.label}")
-        axes[0].plot(t, np.linalg.norm(r.records["f_r"], axis=1), ls, lw=0.8,
-                     label=f"‖f_r‖ {r.label}")
-    r = runs[0]
-    for j in range(r.records["u"].shape[1]):
-        axes[1].plot(r.records["t"], r.records["u"][:, j], lw=0.8, label=f"u{j + 1}")
-    axes[0].set_ylabel("m/s")
-    axes[1].set_ylabel(f"u (rad/s), {r.label}")
-    axes[1].set_xlabel("t (s)")
-    axes[0].legend(fontsize=7, ncol=2)
-    axes[1].legend(fontsize=6, ncol=8)
-    fig.suptitle("Cartesian control (3.51) and joint control (3.28)")
-    paths.append(_save(fig, out / "control.png"))
-    return paths
+
+def figure_run(run: ReplayRun, joint_names: tuple[str, ...] | None = None) -> FigureRun:
+    """What the figures need of a replay run (ground truth: the whole robot's
+    collision geometry to the obstacles')."""
+    return FigureRun(
+        label=run.label, t=replay_time(run, run.records["t"]), records=run.records,
+        truth_t=replay_time(run, run.truth_t), truth_min=run.truth_min_robot,
+        truth_what="robot to obstacle surfaces", segment_radii=run.segment_radii,
+        rho=run.rho, eta_lim=run.eta_lim, v_max=run.v_max,
+        joint_names=joint_names if joint_names is not None else chain_joint_names(run),
+        no_obstacle=no_obstacle_message(run))
+
+
+def _builders() -> dict[str, Callable[[Sequence[FigureRun], Sequence[ReplayRun]], Figure]]:
+    from hri_tools.replay.snapshot_figure import snapshot_figure
+
+    return {"ee_position": lambda fr, _: ee_position_figure(fr),
+            "errors": lambda fr, _: errors_figure(fr),
+            "distances": lambda fr, _: distances_figure(fr),
+            "cartesian_control": lambda fr, _: cartesian_figure(fr),
+            "joint_control": lambda fr, _: joints_figure(fr),
+            "snapshot": lambda _, runs: snapshot_figure(runs)}
+
+
+def replay_figures(runs: Sequence[ReplayRun], names: Sequence[str] = NAMES, *,
+                   joint_names: tuple[str, ...] | None = None) -> dict[str, Figure]:
+    """The figures ``names`` (of :data:`NAMES`) for ``runs``, by name, in
+    :data:`NAMES` order; ``joint_names``: the chain's (default: from the robot)."""
+    builders = _builders()
+    names_u = joint_names if joint_names is not None else chain_joint_names(runs[0])
+    fr = [figure_run(r, names_u) for r in runs]
+    return {n: builders[n](fr, runs) for n in NAMES if n in names}
+
+
+def plot_replay(runs: Sequence[ReplayRun], out_dir: str | Path, *, fmt: str = "png",
+                names: Sequence[str] = NAMES, joint_names: tuple[str, ...] | None = None
+                ) -> list[Path]:
+    """Write the figures ``names`` for ``runs`` into ``out_dir`` as ``NAME.fmt``
+    (``fmt``: png, svg or pdf), one at a time; returns the paths."""
+    from hri_tools.plotting import check_format
+
+    check_format(fmt)
+    return [fs.save(fig, out_dir, name, fmt) for name, fig in
+            replay_figures(runs, names, joint_names=joint_names).items()]

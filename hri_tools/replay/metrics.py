@@ -17,20 +17,35 @@ with the obstacle farther is too close to the reference to tell from tracking.
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hri_tools import __version__
+from hri_tools.config import Config
 from hri_tools.control.status import count
-from hri_tools.replay.run import ReplayRun
+from hri_tools.replay.metrics_common import (
+    NO_CYCLES,
+    NO_OBSTACLE,
+    error_stats,
+    link_distances,
+    min_distance,
+    put,
+    r12,
+    recoveries,
+    rotation_angle,
+    series,
+    switches,
+    task_completed,
+    waypoints,
+)
 from hri_tools.robot import limit_margin, load_robot
+
+if TYPE_CHECKING:  # the simulation's metrics import this module without the replay's loop
+    from hri_tools.replay.run import ReplayRun
 
 Array = NDArray[np.float64]
 SERIES_HZ = 20.0
-DONE_TOL = 0.01  # m: "regulation error < 1 cm", "circle tracked"
 STALL_SPEED = 0.005  # m/s: the end effector counts as stalled below this speed
 STALL_TIME = 0.5  # s: ... for at least this long
 WAYPOINT_TOL = 0.005  # m: the waypoints' default tolerance (replay.tasks)
@@ -46,18 +61,7 @@ def stall_error(*, k_p: float, v_max: float, tolerance: float = WAYPOINT_TOL) ->
 
 STALL_ERROR = stall_error(k_p=50.0, v_max=0.35)  # m: the defaults' (5 mm)
 BETWEEN_COS = np.cos(np.radians(60.0))  # obstacle within 60° of the line to the reference
-
-
-def _r(x: float) -> float | None:
-    """A float for JSON: finite values rounded to 1e-12, None otherwise (stable text)."""
-    x = float(x)
-    return round(x, 12) if np.isfinite(x) else None
-
-
-def _stats(x: Array) -> dict[str, float | None]:
-    if x.size == 0:
-        return {"final": None, "max": None, "rms": None}
-    return {"final": _r(x[-1]), "max": _r(np.max(x)), "rms": _r(np.sqrt(np.mean(x * x)))}
+POSITION_ONLY = "position control: the orientation is not a task"
 
 
 def local_minima(t: Array, p: Array, p_d: Array, obstacle: Array, dt: float,
@@ -89,97 +93,131 @@ def local_minima(t: Array, p: Array, p_d: Array, obstacle: Array, dt: float,
         while j + 1 < n and flag[j + 1]:
             j += 1
         if t[j] - t[k] >= STALL_TIME:
-            out.append({"start": _r(t[k]), "end": _r(t[j]), "duration": _r(t[j] - t[k]),
-                        "error": _r(float(en[k:j + 1].mean()))})
+            out.append({"start_s": r12(t[k]), "end_s": r12(t[j]),
+                        "duration_s": r12(t[j] - t[k]),
+                        "error_m": r12(float(en[k:j + 1].mean()))})
         k = j + 1
     return out
 
 
-def replay_metrics(run: ReplayRun, config_digest: str) -> dict[str, Any]:
-    """Everything ``metrics.json`` holds for one replay."""
+def _options(run: ReplayRun, method: str) -> dict[str, Any]:
+    """The options the run used, units in the names; ``method`` and ``plant``
+    resolved as the replay resolved them."""
+    o = run.options
+    plant = o.plant_mode or run.metadata.get("plant_mode") or "inner_loop"
+    return {"method": method, "task": o.task, "avoidance": o.avoidance,
+            "start_s": o.start, "end_s": o.end, "remove_at": o.remove_at,
+            "extrinsics_file": o.extrinsics, "plant": plant,
+            "joint_tolerance_ms": o.tolerance_ms, "ground_truth": o.ground_truth}
+
+
+def _frames(run: ReplayRun) -> dict[str, Any]:
+    f = run.frames
+    return {"processed": len(f.t), "skipped": len(run.skipped),
+            "skipped_reasons": sorted({r for _, r in run.skipped}),
+            "points_median": int(np.median(f.n_points)) if f.n_points else None,
+            "isolated_total": int(sum(f.isolated)), "isolated_max": max(f.isolated, default=0),
+            "isolated_per_frame": [{"t_s": r12(t_f), "count": int(n)}
+                                   for t_f, n in zip(f.t, f.isolated, strict=True) if n]}
+
+
+def _truth(out: dict[str, Any], run: ReplayRun) -> None:
+    """The true distances (pybullet closest points between the replayed robot's
+    collision geometry and the rebuilt obstacles, 20 Hz): the whole robot and the
+    controlled chain, each with its instant."""
+    if run.truth_t.size:
+        reason = "the distance was never finite (no collision geometry on these links)"
+    elif not run.options.ground_truth:
+        reason = "ground truth switched off (ReplayOptions.ground_truth)"
+    elif run.metadata.get("source") not in ("sim", "urdf_log"):
+        reason = "the log is not from the simulator (metadata source: sim or urdf_log)"
+    else:
+        reason = ("the log's scenario is not a bundled one with these obstacles, or has "
+                  "no obstacles")
+    for key, d in (("robot", run.truth_min_robot), ("chain", run.truth_min_chain)):
+        finite = np.isfinite(d)
+        v = r12(d[finite].min()) if finite.any() else None
+        put(out, f"true_min_{key}_obstacle_distance_m", v, reason)
+        put(out, f"true_min_{key}_obstacle_t_s",
+            r12(run.truth_t[int(np.nanargmin(np.where(finite, d, np.nan)))])
+            if v is not None else None, reason)
+    out["true_distance_rate_hz"] = (r12(1.0 / float(np.median(np.diff(run.truth_t))))
+                                    if run.truth_t.size > 1 else None)
+
+
+def replay_metrics(run: ReplayRun, *, config: Config | None = None) -> dict[str, Any]:
+    """One run's entry of ``metrics.json`` (schema: ``metrics.schema.json``, run;
+    docs/metrics.md). ``config`` is the configuration the run used (default: the
+    defaults, as :func:`~hri_tools.replay.run.replay_log`): it resolves
+    ``options.method`` when the options left it to the configuration."""
+    cfg = config if config is not None else Config()
     R = run.records
     t = R["t"] if len(R.get("t", [])) else np.zeros(0)
+    n_seg = len(run.segment_names)
     e_p = np.linalg.norm(R["e_p"], axis=1) if t.size else np.zeros(0)
-    e_o = np.linalg.norm(R["e_o"], axis=1) if t.size else np.zeros(0)
-    eta = R["eta"] if t.size else np.zeros((0, len(run.segment_names)))
+    e_o = rotation_angle(np.linalg.norm(R["e_o"], axis=1)) if t.size else np.zeros(0)
+    eta = R["eta"] if t.size else np.zeros((0, n_seg))
     d_ee = R["d_ee"] if t.size else np.zeros(0)
     regulating = R["regulating"].astype(bool) if t.size else np.zeros(0, bool)
+    pose = run.task.get("control") == "pose"
     out: dict[str, Any] = {
-        "hri_version": __version__, "config_digest": config_digest,
-        "log": Path(run.log).name,
-        "options": dataclasses.asdict(run.options), "task": run.task,
+        "label": run.label, "options": _options(run, run.options.method or cfg.filter.method),
+        "task": run.task, "task_source": run.task_source,
+        "control": run.task.get("control", cfg.controller.task),
         "terms": dataclasses.asdict(run.terms), "chain": run.chain,
-        "extrinsics": run.extrinsics, "start_s": _r(run.t0), "dt": run.dt,
-        "cycles": int(t.size), "replayed_s": _r(t.size * run.dt),
+        "extrinsics": run.extrinsics, "dt_s": r12(run.dt), "cycles": int(t.size),
+        "start_s": r12(run.t0), "duration_s": r12(t.size * run.dt),
         "stopped": run.stop or None, "truncated": run.truncated or None,
-        "frames": {"processed": len(run.frames.t), "skipped": len(run.skipped),
-                   "skipped_reasons": sorted({r for _, r in run.skipped}),
-                   "points_median": (int(np.median(run.frames.n_points))
-                                     if run.frames.n_points else None),
-                   "isolated_total": int(sum(run.frames.isolated)),
-                   "isolated_max": max(run.frames.isolated, default=0),
-                   "isolated_per_frame": [[_r(t_f), int(n)] for t_f, n
-                                          in zip(run.frames.t, run.frames.isolated, strict=True)
-                                          if n]},
-        "position_error": _stats(e_p),
-        "orientation_error": _stats(e_o) if run.task.get("control") == "pose" else None,
-        "regulating_s": _r(float(regulating.sum()) * run.dt),
+        "frames": _frames(run),
     }
-    # distances from the cloud: η to each segment's axis; clearance = η − radius
-    if eta.size and np.isfinite(eta).any():
-        clear = eta - run.segment_radii[None, :]
-        k, j = np.unravel_index(int(np.nanargmin(clear)), clear.shape)
-        out["min_link_clearance"] = {
-            "value": _r(clear[k, j]), "t": _r(t[k]), "segment": run.segment_names[j],
-            "by_segment": {n: _r(np.nanmin(clear[:, i]))
-                           for i, n in enumerate(run.segment_names)}}
-    else:
-        out["min_link_clearance"] = None
-    out["min_ee_obstacle_distance"] = (_r(np.nanmin(d_ee))
-                                       if d_ee.size and np.isfinite(d_ee).any() else None)
-    out["ground_truth"] = None
-    if run.truth_t.size:
-        out["ground_truth"] = {
-            "min_robot_obstacle": _r(run.truth_min_robot.min()),
-            "min_chain_obstacle": _r(run.truth_min_chain.min()),
-            "t_min": _r(run.truth_t[int(np.argmin(run.truth_min_robot))])}
-    out["switches"] = [{k: (_r(v) if isinstance(v, float) else v) for k, v in s.items()}
-                       for s in run.switches]
+    error_stats(out, "position_error", unit="m", values=e_p, reason=NO_CYCLES)
+    error_stats(out, "orientation_error", unit="rad", values=e_o if pose else np.zeros(0),
+                reason=NO_CYCLES if pose else POSITION_ONLY)
+    out["regulating_s"] = r12(float(regulating.sum()) * run.dt)
+    link_distances(out, t=t, eta=eta, radii=run.segment_radii, names=run.segment_names)
+    min_distance(out, "min_ee_obstacle_distance_m", d_ee,
+                 NO_CYCLES if not t.size else NO_OBSTACLE)
+    _truth(out, run)
+    out["switches"] = switches(run.switches)
     out["switch_count"] = len(run.switches)
+    out["recoveries"] = recoveries(t, e_p, run.switches)
     out["status_counts"] = count(R["status"]) if t.size else {}
-    model = load_robot()
+    model = load_robot(run.robot)
     chain = model.chain(run.chain)
     if t.size:
         idx = model.chain_indices(run.chain)
         m = limit_margin(run.q[:, idx], chain.lower, chain.upper).min(axis=0)
-        out["joint_limit_margin"] = {n: _r(v) for n, v in zip(chain.joint_names, m,
-                                                               strict=True)}
+        out["joint_limit_margin_fraction"] = {n: r12(v) for n, v in
+                                              zip(chain.joint_names, m, strict=True)}
     else:
-        out["joint_limit_margin"] = None
-    nearest = _nearest_points(run)
+        put(out, "joint_limit_margin_fraction", None, NO_CYCLES)
     tol = float(run.task.get("tolerance", WAYPOINT_TOL)) if run.task["type"] == "waypoints" \
         else WAYPOINT_TOL
     err = stall_error(k_p=run.k_p, v_max=run.v_max, tolerance=tol)
-    out["local_minimum_error"] = _r(err)
-    out["local_minima"] = (local_minima(t, R["p"], R["p_d"], nearest, run.dt, err)
+    out["local_minimum_error_m"] = r12(err)
+    out["local_minima"] = (local_minima(t, R["p"], R["p_d"], _nearest_points(run), run.dt, err)
                            if t.size else [])
+    out["local_minimum_count"] = len(out["local_minima"])
     if run.task["type"] == "waypoints":
-        out["waypoints"] = {"count": run.n_waypoints, "reached": len(run.waypoints),
-                            "times": [_r(w["t"]) for w in run.waypoints]}
-        done = len(run.waypoints) == run.n_waypoints
+        out["waypoints"] = waypoints(run.waypoints, run.n_waypoints)
     else:
-        done = bool(e_p.size) and float(e_p[-1]) < DONE_TOL
-    out["task_completed"] = bool(done and not run.stop)
+        put(out, "waypoints", None, f"the task is {run.task['type']}, not waypoints")
+    out["task_completed"] = task_completed(task_type=run.task["type"], e_p=e_p,
+                                           reached=len(run.waypoints), count=run.n_waypoints,
+                                           stopped=run.stop)
     step = max(1, round(1.0 / (SERIES_HZ * run.dt)))
     clear_min = (np.min(eta - run.segment_radii[None, :], axis=1) if eta.size
                  else np.zeros(0))
-    out["series"] = {"hz": SERIES_HZ, "t": [_r(x) for x in t[::step]],
-                     "position_error": [_r(x) for x in e_p[::step]],
-                     "orientation_error": [_r(x) for x in e_o[::step]],
-                     "min_link_clearance": [_r(x) for x in clear_min[::step]],
-                     "ee_obstacle_distance": [_r(x) for x in d_ee[::step]],
-                     "truth_t": [_r(x) for x in run.truth_t],
-                     "truth_min_robot": [_r(x) for x in run.truth_min_robot]}
+    eta_min = np.min(eta, axis=1) if eta.size else np.zeros(0)
+    out["series"] = {"rate_hz": SERIES_HZ, "t_s": series(t, step),
+                     "position_error_m": series(e_p, step),
+                     "orientation_error_rad": series(e_o, step) if pose else [],
+                     "min_link_eta_m": series(eta_min, step),
+                     "min_link_clearance_m": series(clear_min, step),
+                     "ee_obstacle_distance_m": series(d_ee, step),
+                     "true_t_s": series(run.truth_t, 1),
+                     "true_min_robot_obstacle_distance_m": series(run.truth_min_robot, 1),
+                     "true_min_chain_obstacle_distance_m": series(run.truth_min_chain, 1)}
     return out
 
 
@@ -195,24 +233,3 @@ def _nearest_points(run: ReplayRun) -> Array:
     ok = k >= 0
     out[ok] = near[k[ok]]
     return out
-
-
-def comparison(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
-    """Two replays side by side: distances and task outcome."""
-    def g(m: dict[str, Any], *keys: str) -> Any:
-        for k in keys:
-            if m is None:
-                return None
-            m = m.get(k)
-        return m
-    return {
-        "min_link_clearance": [g(a, "min_link_clearance", "value"),
-                               g(b, "min_link_clearance", "value")],
-        "min_ee_obstacle_distance": [a["min_ee_obstacle_distance"],
-                                     b["min_ee_obstacle_distance"]],
-        "ground_truth_min_robot_obstacle": [g(a, "ground_truth", "min_robot_obstacle"),
-                                            g(b, "ground_truth", "min_robot_obstacle")],
-        "task_completed": [a["task_completed"], b["task_completed"]],
-        "final_position_error": [g(a, "position_error", "final"),
-                                 g(b, "position_error", "final")],
-    }

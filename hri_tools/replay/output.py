@@ -1,52 +1,99 @@
-"""``replay.mcap``: the replayed robot among the logged points, for Foxglove.
+"""``replay.mcap``: the replayed robot(s) among the logged points, for Foxglove.
 
-Topics: ``/joint_states`` and ``/tf`` (every link, 100 Hz) of the replayed robot;
-``/tf_static`` (the depth camera, when T_bd is constant); per processed frame
-``/replay/obstacles`` (the cloud the controller saw) and ``/replay/removed``
-(the robot's points), PointCloud2 in ``base_link``; the end-effector path and
-its reference as growing PointCloud2 ``/replay/ee_path`` and
-``/replay/reference_path`` (markers), and PoseStamped ``/replay/ee_pose``,
-``/replay/reference_pose`` at 100 Hz. Log time = replay time, so the bytes
-depend only on the inputs.
+One run (no ``--compare``): ``/robot_description`` (the URDF, latched), the TF tree
+(each URDF link under its URDF parent; fixed joints and a fixed depth camera on
+``/tf_static``, movable joints on ``/tf`` at 100 Hz, a moving (eye-in-hand) camera on
+``/tf`` at each processed frame, under the root link), ``/joint_states`` (100 Hz),
+``/replay/control_status`` (``hri_msgs/msg/ControlStatus``, every control cycle),
+per processed frame ``/replay/obstacles`` (the cloud the controller saw) and
+``/replay/removed`` (the robot's points) in the robot's root frame, the end-effector
+path and its reference as growing clouds ``/replay/ee_path``,
+``/replay/reference_path`` and poses ``/replay/ee_pose``, ``/replay/reference_pose``
+(100 Hz). With several runs (``--compare``) each run's topics are under ``/<run>/``
+(``/avoidance/joint_states``, ``/avoidance/obstacles``, ...) and its frames named
+``<run>/<link>``, each run's root under a shared ``world`` (identity, on
+``/tf_static``); ``/tf``, ``/tf_static`` and ``/robot_description`` are shared, so no
+frame has two parents. Log time = replay time: the bytes depend only on the inputs.
+See docs/replay.md (Outputs).
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from hri_tools import __version__
 from hri_tools.atomic import interrupted_output
-from hri_tools.geometry import quaternion
 from hri_tools.logs import LogWriter, partial_path, schemas
+from hri_tools.logs import cdr_series as cs
+from hri_tools.logs.cdr_tf import EncodedSeries
+from hri_tools.logs.robot_tf import moving_transforms, robot_frames
+from hri_tools.replay.metrics_common import rotation_angle
 from hri_tools.replay.provenance import versions
 from hri_tools.replay.run import ReplayRun
-from hri_tools.robot import load_robot
+from hri_tools.robot import RobotModel, load_robot
 
-RATE_HZ = 100.0
+RATE_HZ = 100.0  # /tf, /joint_states and the poses; the control status every cycle
+WORLD_FRAME = "world"  # the shared root of several runs' trees
+_FRAME_EPS_S = 1e-12
 
 
-def write_replay_log(run: ReplayRun, path: str | Path, config_digest: str) -> Path:
-    """Write ``replay.mcap`` for ``run`` (atomically, through the log writer); an
-    interrupted write is kept as ``replay.mcap.partial``."""
-    model = load_robot()
-    links = [n for n in model.links if n != model.root]
-    t = run.records["t"]
-    every = max(1, round(1.0 / (RATE_HZ * run.dt)))
-    meta = {"source": "replay", "log": Path(run.log).name, "config_digest": config_digest,
-            "hri_version": __version__, "task": json.dumps(run.task, sort_keys=True),
-            "avoidance": "true" if run.options.avoidance else "false",
-            "method": run.options.method or "", "remove_at": run.options.remove_at,
-            "chain": run.chain,
+class RunTopics(NamedTuple):
+    """The topics and frame prefix of one run in ``replay.mcap``."""
+
+    joint_states: str
+    control_status: str
+    obstacles: str
+    removed: str
+    ee_path: str
+    reference_path: str
+    ee_pose: str
+    reference_pose: str
+    frame_prefix: str
+
+
+def run_topics(name: str, single: bool) -> RunTopics:
+    """Run ``name``'s topics: the ROS names alone, or under ``/<name>/`` among several."""
+    if single:
+        return RunTopics(schemas.JOINT_STATES_TOPIC, "/replay/control_status",
+                         "/replay/obstacles", "/replay/removed", "/replay/ee_path",
+                         "/replay/reference_path", "/replay/ee_pose",
+                         "/replay/reference_pose", "")
+    b = f"/{name}"
+    return RunTopics(f"{b}/joint_states", f"{b}/control_status", f"{b}/obstacles",
+                     f"{b}/removed", f"{b}/ee_path", f"{b}/reference_path", f"{b}/ee_pose",
+                     f"{b}/reference_pose", f"{name}/")
+
+
+def write_replay_log(runs: ReplayRun | Sequence[tuple[str, ReplayRun]], path: str | Path,
+                     config_digest: str) -> Path:
+    """Write ``replay.mcap`` for ``runs`` ((name, run) pairs, or one run) atomically,
+    through the log writer; an interrupted write is kept as ``replay.mcap.partial``."""
+    pairs = [("replay", runs)] if isinstance(runs, ReplayRun) else list(runs)
+    first = pairs[0][1]
+    model = load_robot(first.robot)
+    single = len(pairs) == 1
+    topics = {name: run_topics(name, single) for name, _ in pairs}
+    meta = {"source": "replay", "log": Path(first.log).name, "config_digest": config_digest,
+            "hri_version": __version__, "task": json.dumps(first.task, sort_keys=True),
+            "avoidance": "true" if first.options.avoidance else "false",
+            "method": first.options.method or "", "remove_at": first.options.remove_at,
+            "chain": first.chain, "robot": model.name,
+            "runs": json.dumps({name: {"avoidance": r.options.avoidance,
+                                       "method": r.options.method or "",
+                                       "topic_prefix": "" if single else f"/{name}",
+                                       "frame_prefix": topics[name].frame_prefix}
+                                for name, r in pairs}, sort_keys=True),
             "versions": json.dumps(versions(), sort_keys=True)}
-    frame_t = np.array(run.frames.t)
     partial = partial_path(path)
     partial.unlink(missing_ok=True)  # left by a failed run: a derived output, rewritten
     try:
         with interrupted_output([path]):  # Ctrl-C / SIGTERM: kept as replay.mcap.partial
-            _write(run, path, meta, model, links, t, every, frame_t)
+            _write(pairs, topics, model, path, meta)
     except KeyboardInterrupt:
         raise
     except BaseException:
@@ -55,51 +102,170 @@ def write_replay_log(run: ReplayRun, path: str | Path, config_digest: str) -> Pa
     return Path(path)
 
 
-def _write(run: ReplayRun, path: str | Path, meta: dict[str, str], model, links, t,
-           every: int, frame_t: np.ndarray) -> None:
-    with LogWriter(path, meta) as w:
+def _ns(t: np.ndarray) -> np.ndarray:
+    return np.array([round(float(x) * 1e9) for x in np.asarray(t).ravel()], dtype=np.int64)
+
+
+def _finite_or_nan(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a[~np.isfinite(a)] = np.nan
+    return a
+
+
+def status_columns(run: ReplayRun) -> dict[str, np.ndarray]:
+    """The ``ControlStatus`` fields of every cycle of ``run`` (schema in
+    :mod:`hri_tools.logs.schemas`): distances in m with NaN for none (no obstacle
+    point, no ground truth), the ground truth held from its latest 20 Hz sample."""
+    R = run.records
+    t = np.asarray(R["t"], dtype=float)
+    n = len(t)
+    eta = np.asarray(R["eta"], dtype=float).reshape(n, -1)
+    clear = eta - np.asarray(run.segment_radii, dtype=float)[None, :]
+    none = np.full(n, np.nan)
+    if len(run.truth_t):
+        i = np.searchsorted(run.truth_t, t + _FRAME_EPS_S, side="right") - 1
+        truth = np.where(i >= 0, np.asarray(run.truth_min_robot)[np.clip(i, 0, None)], np.nan)
+    else:
+        truth = none
+    return {"tau_s": R["tau"],
+            "d_min_cloud_m": _finite_or_nan(clear.min(axis=1)) if clear.size else none,
+            "eta_min_m": _finite_or_nan(eta.min(axis=1)) if eta.size else none,
+            "d_ee_cloud_m": _finite_or_nan(R["d_ee"]), "d_min_truth_m": _finite_or_nan(truth),
+            "rho_m": np.full(n, run.rho), "eta_lim_m": np.full(n, run.eta_lim),
+            "position_error_m": np.linalg.norm(R["e_p"], axis=1),
+            "orientation_error_rad": rotation_angle(np.linalg.norm(R["e_o"], axis=1)),
+            "beta_rad": R["beta"], "gamma_rad": R["gamma"],
+            "manipulability": R["manipulability"], "velocity_scale": R["scale"],
+            "waypoint": np.asarray(R["waypoint"]).astype(np.int32),
+            **cs.status_flag_columns(R["status"]),
+            "qdot_cmd": np.asarray(R["u"], dtype=float).reshape(n, -1),
+            "clearance_m": _finite_or_nan(clear)}
+
+
+class _Stream(NamedTuple):
+    """Messages of one topic to merge by log time: their times and how to write one."""
+
+    times_ns: np.ndarray
+    write: Callable[[int], None]
+
+
+def _encoded(w: LogWriter, series: EncodedSeries) -> _Stream:
+    return _Stream(np.asarray(series.log_times_ns, dtype=np.int64),
+                   lambda k: w.write_encoded(series, k))
+
+
+def _pose_rows(run: ReplayRun, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(S, 7) end-effector poses at ``steps``; (S,) mask of a finite reference; (S, 7)
+    reference poses (identity rotation when its orientation is not finite)."""
+    R = run.records
+    p, quat, pd, qd = (np.asarray(R[k], dtype=float)[steps] for k in ("p", "quat", "p_d", "q_d"))
+    ee = np.concatenate([p, quat[:, 1:], quat[:, :1]], axis=1)  # (x, y, z, qx, qy, qz, qw)
+    has_ref = np.all(np.isfinite(pd), axis=1)
+    rot_ok = np.all(np.isfinite(qd), axis=1)
+    ref = np.zeros((len(steps), 7))
+    ref[:, :3] = pd
+    ref[:, 6] = 1.0
+    ref[rot_ok, 3:6] = qd[rot_ok, 1:]
+    ref[rot_ok, 6] = qd[rot_ok, 0]
+    for rows in (ee[:, 3:], ref[rot_ok, 3:]):  # unit quaternions, as PoseStamped wants
+        rows /= np.linalg.norm(rows, axis=1, keepdims=True)
+    return ee, has_ref, ref
+
+
+def _run_streams(w: LogWriter, run: ReplayRun, model: RobotModel, tp: RunTopics
+                 ) -> list[_Stream]:
+    """Every message of one run but the static ones, as streams to merge."""
+    root = tp.frame_prefix + model.root
+    t = np.asarray(run.records["t"], dtype=float)
+    if not len(t):  # stopped before its first cycle: the static tree only
+        return []
+    every = max(1, round(1.0 / (RATE_HZ * run.dt)))
+    steps = np.arange(0, len(t), every)
+    ns = _ns(t[steps])
+    out: list[_Stream] = []
+    frames = robot_frames(model, tp.frame_prefix)
+    if frames.moving and len(steps):
+        out.append(_encoded(w, w.encode_tf_series(ns, frames.moving,
+                                                  moving_transforms(model, run.q[steps]))))
+    if run.T_bd is None and len(run.T_bd_t):  # a moving camera: its pose per frame
+        edge = [(root, tp.frame_prefix + schemas.DEPTH_FRAME)]
+        out.append(_encoded(w, w.encode_tf_series(_ns(run.T_bd_t), edge,
+                                                  run.T_bd_frames[:, None])))
+    js = cs.joint_state_layout(model.joint_names, velocity=False)
+    out.append(_encoded(w, cs.series(tp.joint_states, js, ns,
+                                     {"position": np.asarray(run.q, float)[steps]})))
+    chain = model.chain(run.chain)
+    status = cs.control_status_layout(root, chain.joint_names, run.segment_names)
+    out.append(_encoded(w, cs.series(tp.control_status, status, _ns(t), status_columns(run))))
+    ee, has_ref, ref = _pose_rows(run, steps)
+    pose = cs.pose_stamped_layout(root)
+    out.append(_encoded(w, cs.series(tp.ee_pose, pose, ns, {"pose": ee})))
+    if has_ref.any():
+        out.append(_encoded(w, cs.series(tp.reference_pose, pose, ns[has_ref],
+                                         {"pose": ref[has_ref]})))
+    out.extend(_cloud_streams(w, run, tp, root, t[steps], ee[:, :3], has_ref, ref[:, :3]))
+    return out
+
+
+def _cloud_streams(w: LogWriter, run: ReplayRun, tp: RunTopics, root: str, t_steps: np.ndarray,
+                   path: np.ndarray, has_ref: np.ndarray, ref: np.ndarray) -> list[_Stream]:
+    """Per processed frame (up to the last step): the obstacle cloud, the removed points
+    and the paths so far (the steps up to the first at or after the frame)."""
+    frame_t = np.asarray(run.frames.t, dtype=float)
+    upto = np.searchsorted(t_steps, frame_t - _FRAME_EPS_S, side="left") + 1
+    frame_t = frame_t[upto <= len(t_steps)]
+    fns = _ns(frame_t)
+    clouds, removed = run.obstacle_clouds, run.removed_clouds
+
+    def frame(f: int) -> None:
+        n = int(upto[f])
+        if f < len(clouds):
+            w.write_pointcloud(tp.obstacles, int(fns[f]), root, clouds[f])
+        if f < len(removed) and removed[f] is not None:
+            w.write_pointcloud(tp.removed, int(fns[f]), root, removed[f])
+        w.write_pointcloud(tp.ee_path, int(fns[f]), root, path[:n])
+        r = ref[:n][has_ref[:n]]
+        if len(r):
+            w.write_pointcloud(tp.reference_path, int(fns[f]), root, r)
+
+    return [_Stream(fns, frame)]
+
+
+def _static_edges(pairs: Sequence[tuple[str, ReplayRun]], topics: dict[str, RunTopics],
+                  model: RobotModel) -> list[tuple[str, str, np.ndarray]]:
+    """Per run: the shared root → the run's root (several runs), the depth camera in
+    the run's root when its T_bd is constant (a moving one is on ``/tf``)."""
+    edges = []
+    for name, run in pairs:
+        pre = topics[name].frame_prefix
+        if pre:
+            edges.append((WORLD_FRAME, pre + model.root, np.eye(4)))
         if run.T_bd is not None:
-            w.write_tf(0, [(schemas.BASE_FRAME, schemas.DEPTH_FRAME, run.T_bd)], static=True)
-        path_pts: list[np.ndarray] = []
-        ref_pts: list[np.ndarray] = []
-        f = 0
-        steps = range(0, len(t), every)
-        tree = list(model.tree_links)
-        rows = [tree.index(n) for n in links]
-        tf = w.encode_tf_series(  # every /tf message in one pass (issue 16: no per-message cost)
-            [round(float(t[k]) * 1e9) for k in steps], [(schemas.BASE_FRAME, n) for n in links],
-            np.array([model.link_pose_array(run.q[k])[rows] for k in steps]).reshape(
-                len(steps), len(links), 4, 4))
-        for i, k in enumerate(steps):
-            ns = round(float(t[k]) * 1e9)
-            q = run.q[k]
-            w.write_joint_state(ns, model.joint_names, q)
-            w.write_encoded(tf, i)
-            p, pd = run.records["p"][k], run.records["p_d"][k]
-            qd = run.records["q_d"][k]
-            T = np.eye(4)
-            T[:3, :3] = quaternion.to_matrix(run.records["quat"][k])
-            T[:3, 3] = p
-            w.write_pose("/replay/ee_pose", ns, schemas.BASE_FRAME, T)
-            if np.all(np.isfinite(pd)):
-                Tr = np.eye(4)
-                if np.all(np.isfinite(qd)):
-                    Tr[:3, :3] = quaternion.to_matrix(qd)
-                Tr[:3, 3] = pd
-                w.write_pose("/replay/reference_pose", ns, schemas.BASE_FRAME, Tr)
-                ref_pts.append(pd)
-            path_pts.append(p)
-            while f < len(frame_t) and frame_t[f] <= t[k] + 1e-12:
-                fns = round(float(frame_t[f]) * 1e9)
-                if f < len(run.obstacle_clouds):
-                    w.write_pointcloud("/replay/obstacles", fns, schemas.BASE_FRAME,
-                                       run.obstacle_clouds[f])
-                if f < len(run.removed_clouds) and run.removed_clouds[f] is not None:
-                    w.write_pointcloud("/replay/removed", fns, schemas.BASE_FRAME,
-                                       run.removed_clouds[f])
-                w.write_pointcloud("/replay/ee_path", fns, schemas.BASE_FRAME,
-                                   np.array(path_pts).reshape(-1, 3))
-                if ref_pts:
-                    w.write_pointcloud("/replay/reference_path", fns, schemas.BASE_FRAME,
-                                       np.array(ref_pts).reshape(-1, 3))
-                f += 1
+            edges.append((pre + model.root, pre + schemas.DEPTH_FRAME, run.T_bd))
+    return edges
+
+
+def _write(pairs: Sequence[tuple[str, ReplayRun]], topics: dict[str, RunTopics],
+           model: RobotModel, path: str | Path, meta: dict[str, str]) -> None:
+    with LogWriter(path, meta) as w:
+        t0 = min((round(float(r.records["t"][0]) * 1e9) for _, r in pairs
+                  if len(r.records["t"])), default=0)
+        others = [e for name, _ in pairs[1:]
+                  for e in robot_frames(model, topics[name].frame_prefix).static]
+        w.write_robot(t0, model, prefix=topics[pairs[0][0]].frame_prefix,
+                      extra_static=[*others, *_static_edges(pairs, topics, model)])
+        _merge([s for name, run in pairs for s in _run_streams(w, run, model, topics[name])])
+
+
+def _merge(streams: list[_Stream]) -> None:
+    """Write every message of ``streams`` in log-time order (ties: stream order, then
+    message order), so that the file reads in time order chunk after chunk."""
+    if not streams:
+        return
+    times = np.concatenate([s.times_ns for s in streams])
+    which = np.concatenate([np.full(len(s.times_ns), i) for i, s in enumerate(streams)])
+    index = np.concatenate([np.arange(len(s.times_ns)) for s in streams])
+    order = np.lexsort((index, which, times))
+    writers = [s.write for s in streams]
+    for i, k in zip(which[order].tolist(), index[order].tolist(), strict=True):
+        writers[i](k)

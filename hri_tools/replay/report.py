@@ -3,6 +3,7 @@ in one folder per log, and a summary over many logs."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import time
@@ -16,11 +17,19 @@ from hri_tools.config import Config
 from hri_tools.filtering.shapes import METHODS
 from hri_tools.replay.batch import run_batch
 from hri_tools.replay.claims import experiment_claims
+from hri_tools.replay.figure_workers import FigureWorkers
 from hri_tools.replay.figures import plot_replay
-from hri_tools.replay.metrics import comparison, replay_metrics
+from hri_tools.replay.metrics import replay_metrics
+from hri_tools.replay.metrics_common import SCHEMA_VERSION, comparison, headline
 from hri_tools.replay.output import write_replay_log
 from hri_tools.replay.provenance import versions
-from hri_tools.replay.run import ReplayError, ReplayOptions, ReplayRun, replay_log
+from hri_tools.replay.run import (
+    FrameCallback,
+    ReplayError,
+    ReplayOptions,
+    ReplayRun,
+    replay_log,
+)
 
 COMPARE = ("avoidance", "methods")
 
@@ -40,6 +49,7 @@ class ReplayJob:
     compare: str | None = None
     figures: bool = True
     mcap: bool = True
+    figure_format: str = "png"  # png, svg or pdf (hri_tools.plotting.FORMATS)
 
 
 def variants(options: ReplayOptions, compare: str | None, config: Config
@@ -55,61 +65,86 @@ def variants(options: ReplayOptions, compare: str | None, config: Config
     raise ReplayError(f"--compare: {compare!r} is not one of {', '.join(COMPARE)}")
 
 
-def run_job(job: ReplayJob, progress: Callable[[float, float], None] | None = None
+def run_job(job: ReplayJob, progress: Callable[[float, float], None] | None = None, *,
+            on_frame: FrameCallback | None = None, workers: bool | None = None
             ) -> dict[str, Any]:
-    """Replay one log (each variant), write its outputs, return its summary."""
+    """Replay one log (each variant), write its outputs, return its summary;
+    ``on_frame`` sees the first variant's frames (the live view); ``workers``: draw
+    the figures in worker processes (:mod:`figure_workers`) started before the loops,
+    while ``replay.mcap`` is written, or here one at a time (the same files); None:
+    here (measured on an idle 2-core machine, the workers gained nothing:
+    docs/benchmarks.md)."""
+    if workers is None:
+        workers = False
+    with contextlib.ExitStack() as stack:
+        pool = stack.enter_context(FigureWorkers()) if workers and job.figures else None
+        return _run_job(job, progress, on_frame, pool)
+
+
+def _run_job(job: ReplayJob, progress: Callable[[float, float], None] | None,
+             on_frame: FrameCallback | None, pool: FigureWorkers | None) -> dict[str, Any]:
     out = Path(job.out_dir)
     digest = job.config.digest()
     runs: list[tuple[str, ReplayRun]] = []
     seconds: dict[str, float] = {}
     for name, opt in variants(job.options, job.compare, job.config):
+        # the method the configuration gives, when not asked for: what the run used
+        opt = dataclasses.replace(opt, method=opt.method or job.config.filter.method)
         t0 = time.perf_counter()
-        run = replay_log(job.log, job.config, opt, progress, keep_clouds=job.mcap)
+        run = replay_log(job.log, job.config, opt, progress, keep_clouds=job.mcap or job.figures,
+                         on_frame=on_frame if not runs else None)
         seconds[name] = time.perf_counter() - t0
         if job.compare == "methods":
             run.label = name
         runs.append((name, run))
-    metrics = {name: replay_metrics(run, digest) for name, run in runs}
-    doc: dict[str, Any] = {"versions": versions(), "config_digest": digest,
-                           "log": Path(job.log).name, "compare": job.compare,
-                           "runs": metrics}
-    if len(runs) == 2:
-        doc["comparison"] = comparison(metrics[runs[0][0]], metrics[runs[1][0]])
-    claims = experiment_claims(runs[0][1].metadata.get("scenario", ""), metrics)
+    drawn = (pool.submit([r for _, r in runs], out, fmt=job.figure_format)
+             if pool is not None else None)  # drawn while the rest is written
+    metrics = {name: replay_metrics(run, config=job.config) for name, run in runs}
+    scenario = runs[0][1].metadata.get("scenario") or None
+    doc: dict[str, Any] = {"document": "metrics", "schema_version": SCHEMA_VERSION,
+                           "command": "replay", "versions": versions(),
+                           "config_digest": digest, "log": Path(job.log).name,
+                           "scenario": scenario, "compare": job.compare, "runs": metrics}
+    if scenario is None:
+        doc["scenario_null_reason"] = "the log's metadata names no scenario"
+    compared = comparison(metrics)
+    if compared is not None:
+        doc["comparison"] = compared
+    claims = experiment_claims(scenario or "", metrics)
     if claims:  # an experiment's log replayed with and without avoidance
         doc["claims"] = claims
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "metrics.json", _dumps(doc))
     files = ["metrics.json"]
-    if job.figures:
-        files += [p.name for p in plot_replay([r for _, r in runs], out)]
+    if job.figures and drawn is None:
+        files += [p.name for p in plot_replay([r for _, r in runs], out,
+                                              fmt=job.figure_format)]
+    if job.mcap:  # while the workers draw
+        write_replay_log(runs, out / "replay.mcap", digest)
+    if drawn is not None:
+        files += [p.name for p in drawn()]
     if job.mcap:
-        name, run = runs[0]
-        write_replay_log(run, out / "replay.mcap", digest)
         files.append("replay.mcap")
     first = metrics[runs[0][0]]
     return {"log": job.log, "out_dir": str(out), "files": files,
             "runs": {n: _headline(m) for n, m in metrics.items()},
             "truncated": first["truncated"], "seconds": seconds,
-            "replayed_s": first["replayed_s"], **({"claims": claims} if claims else {})}
+            "notes": sorted({n for _, r in runs for n in r.notes}),
+            "replayed_s": first["duration_s"], **({"claims": claims} if claims else {})}
 
 
 def _headline(m: dict[str, Any]) -> dict[str, Any]:
-    gt = m["ground_truth"] or {}
-    lc = m["min_link_clearance"] or {}
-    return {"task_completed": m["task_completed"],
-            "final_position_error": m["position_error"]["final"],
-            "min_link_clearance": lc.get("value"),
-            "min_ee_obstacle_distance": m["min_ee_obstacle_distance"],
-            "truth_min_robot_obstacle": gt.get("min_robot_obstacle"),
-            "regulating_s": m["regulating_s"], "switches": m["switch_count"],
-            "local_minima": len(m["local_minima"]), "frames": m["frames"]["processed"],
-            "skipped": m["frames"]["skipped"], "isolated_points": m["frames"]["isolated_total"],
-            "stopped": m["stopped"]}
+    """A run's row of the summary (docs/metrics.md, summary): the headline fields,
+    the frames and how the run ended."""
+    f = m["frames"] or {}
+    return headline(m) | {"frames_processed": f.get("processed"),
+                          "frames_skipped": f.get("skipped"),
+                          "isolated_points": f.get("isolated_total"),
+                          "stopped": m["stopped"], "truncated": m["truncated"]}
 
 
 def _job_entry(job: ReplayJob) -> dict[str, Any]:
-    return run_job(job)
+    return run_job(job, workers=False)  # the batch's processes already share the cores
 
 
 def run_many(jobs: list[ReplayJob], n_jobs: int = 1, dask_address: str | None = None,
@@ -117,3 +152,56 @@ def run_many(jobs: list[ReplayJob], n_jobs: int = 1, dask_address: str | None = 
     """Every job, serially, on a process pool or on Dask; results in job order."""
     return run_batch(_job_entry, jobs, jobs=n_jobs, dask_address=dask_address,
                      progress=progress)
+
+
+#: The summary's columns beyond the headline fields: key → (unit, what it is).
+SUMMARY_EXTRA: dict[str, tuple[str, str]] = {
+    "frames_processed": ("", "depth frames processed"),
+    "frames_skipped": ("", "depth frames skipped"),
+    "isolated_points": ("", "isolated points dropped"),
+    "stopped": ("", "why the controller stopped (empty: it did not)"),
+    "truncated": ("", "what was lost of a truncated log (empty: read whole)"),
+}
+
+
+def summary_document(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """The summary over many logs (``summary.json``; schema: ``metrics.schema.json``,
+    summary): one row per log × run, named columns with their units."""
+    from hri_tools.replay.metrics_common import HEADLINE
+
+    cols = {"log": ("", "the log's file name"), "run": ("", "the run's name"),
+            "out_dir": ("", "the log's output folder")} | HEADLINE | SUMMARY_EXTRA
+    rows = []
+    for r in results:
+        for name, h in r["runs"].items():
+            rows.append({"log": Path(r["log"]).name, "run": name,
+                         "out_dir": Path(r["out_dir"]).name} | h)
+    return {"document": "summary", "schema_version": SCHEMA_VERSION, "command": "replay",
+            "columns": [{"name": k, "unit": u, "description": d} for k, (u, d) in cols.items()],
+            "rows": rows}
+
+
+def _csv_cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def write_summary(folder: str | Path, doc: dict[str, Any]) -> list[Path]:
+    """Write ``summary.json`` and ``summary.csv`` (the same rows; the CSV header names
+    each column with its unit in the name, an empty cell is null) into ``folder``,
+    each atomically."""
+    import csv
+    import io
+
+    folder = Path(folder)
+    names = [c["name"] for c in doc["columns"]]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(names)
+    for row in doc["rows"]:
+        w.writerow([_csv_cell(row.get(n)) for n in names])
+    return [write_text(folder / "summary.json", _dumps(doc)),
+            write_text(folder / "summary.csv", buf.getvalue())]

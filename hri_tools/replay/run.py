@@ -24,25 +24,66 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hri_tools.config import Config
+from hri_tools.config import Config, RobotConfig
 from hri_tools.control import Controller, Terms
+from hri_tools.control.link_repulsion import held_segments
+from hri_tools.control.record import CycleRecord
 from hri_tools.errors import InputError
-from hri_tools.filtering.logrun import Extrinsics, log_extrinsics, log_frames
-from hri_tools.logs import DEFAULT_TOLERANCE_NS, LogReader, schemas
+from hri_tools.frames import (
+    Extrinsics,
+    FrameSource,
+    Topics,
+    file_extrinsics,
+    joint_span,
+    state_at,
+    topics_from_config,
+)
+from hri_tools.geometry.distortion import lens_note
+from hri_tools.logs import DEFAULT_TOLERANCE_NS, LogReader
 from hri_tools.logs.errors import LogFormatError
-from hri_tools.logs.frames import JOINT_MARGIN_NS
-from hri_tools.logs.interpolate import JointMatch
 from hri_tools.replay import tasks
 from hri_tools.replay.cycles import CompiledCycles
 from hri_tools.replay.loop import ClosedLoop, FrameLog
 from hri_tools.replay.perception import REMOVE_AT, Perception
 from hri_tools.robot import RobotModel, load_robot
-from hri_tools.robot.limits import insane_joints
 from hri_tools.sensing.parallel import kernel_threads
 
 Array = NDArray[np.float64]
 TRUTH_EVERY = 25  # ground-truth distances every 25 plant periods (20 Hz at 500 Hz)
 Progress = Callable[[float, float], None]
+
+
+@dataclass(frozen=True)
+class FrameEvent:
+    """One processed depth frame of a running replay (``replay_log``'s ``on_frame``).
+
+    ``t``: the frame's stamp (s, log time); ``q``: the replayed configuration (rad, all
+    joints in the model's order) when the frame was processed; ``obstacles``: the cloud
+    the controller holds from now on, (N, 3) in the model's root link (m); ``removed``:
+    the robot's points (M, 3), root link; ``T_bd``: the depth camera's pose in the root
+    link; ``record``: the last control cycle before the frame (None before the first);
+    ``truth_min_robot``: the latest ground-truth robot-obstacle distance (m; NaN
+    without ground truth). The rest is the run's constants: the controlled ``chain``,
+    its link segments (``segment_names``, ``segment_radii`` in m), ρ and η_lim (m), and
+    ``camera_fixed`` (the extrinsics give one T_bd for the whole log; False: the camera
+    pose is looked up per frame, e.g. eye-in-hand)."""
+
+    t: float
+    q: Array
+    obstacles: Array
+    removed: Array | None
+    T_bd: Array
+    record: CycleRecord | None
+    truth_min_robot: float
+    chain: str
+    segment_names: tuple[str, ...]
+    segment_radii: Array
+    rho: float
+    eta_lim: float
+    camera_fixed: bool = True
+
+
+FrameCallback = Callable[[FrameEvent], None]
 
 
 class ReplayError(InputError):
@@ -54,7 +95,7 @@ class ReplayOptions:
     """What to replay and how (CLI: ``hri replay``)."""
 
     method: str | None = None  # default: config filter.method
-    task: str = "from-log"
+    task: str = "auto"
     avoidance: bool = True
     start: float | None = None  # s from the log's first joint state
     end: float | None = None
@@ -63,6 +104,7 @@ class ReplayOptions:
     plant_mode: str | None = None  # default: the log's, else inner_loop (closed form)
     tolerance_ms: float = DEFAULT_TOLERANCE_NS / 1e6
     ground_truth: bool = True
+    topics: Topics | None = None  # default: the configuration's topics section
 
 
 @dataclass
@@ -79,7 +121,7 @@ class ReplayRun:
     dt: float
     t0: float
     records: dict[str, np.ndarray]
-    q: Array  # (T, 15) replayed configuration at each cycle (before the command)
+    q: Array  # (T, n) replayed configuration at each cycle (before the command)
     frames: FrameLog
     skipped: list[tuple[float, str]]
     truth_t: Array
@@ -89,6 +131,8 @@ class ReplayRun:
     segment_radii: Array
     k_p: float  # the controller's position gain K_p (1/s)
     v_max: float  # the controller's EE repulsion peak speed (m/s)
+    rho: float  # the controller's EE influence distance ρ (m)
+    eta_lim: float  # the link influence clearance η_lim − link radius (m)
     switches: list[dict[str, float | bool]] = field(default_factory=list)
     waypoints: list[dict[str, float]] = field(default_factory=list)
     n_waypoints: int = 0
@@ -99,7 +143,14 @@ class ReplayRun:
     obstacle_clouds: list[Array] = field(default_factory=list)  # per processed frame
     removed_clouds: list[Array] = field(default_factory=list)
     T_bd: Array | None = None  # a constant T_bd, when the extrinsics give one
+    #: (F,) stamps (s, log time) of the processed frames and (F, 4, 4) the depth
+    #: camera's pose in the root link at each (T_bd; constant unless eye-in-hand)
+    T_bd_t: Array = field(default_factory=lambda: np.zeros(0))
+    T_bd_frames: Array = field(default_factory=lambda: np.zeros((0, 4, 4)))
     timing: dict[str, float] = field(default_factory=dict)  # wall s per stage (not in outputs)
+    task_source: str = ""  # where the task came from: tasks.TASK_SOURCES
+    notes: list[str] = field(default_factory=list)  # warnings for the user (one line each)
+    robot: RobotConfig = field(default_factory=RobotConfig)  # the replayed robot's section
 
 
 def _open(path: Path, stack_: contextlib.ExitStack) -> tuple[LogReader, str]:
@@ -120,17 +171,19 @@ def _open(path: Path, stack_: contextlib.ExitStack) -> tuple[LogReader, str]:
                                 f"({res.lost} lost)")
 
 
-def _extrinsics(reader: LogReader, options: ReplayOptions, tol_ns: int) -> Extrinsics:
-    if options.extrinsics is not None:
-        from hri_tools.calibration.extrinsics import load_extrinsics
+def _extrinsics(options: ReplayOptions) -> Extrinsics | None:
+    """The extrinsics file's T_bd, when given (else the log's: :class:`FrameSource`)."""
+    if options.extrinsics is None:
+        return None
+    from hri_tools.calibration.extrinsics import load_extrinsics
 
-        ext = load_extrinsics(options.extrinsics)
-        return Extrinsics("file", str(options.extrinsics), T_bd=ext.T_bd)
-    return log_extrinsics(reader, tolerance_ns=tol_ns)
+    return file_extrinsics(load_extrinsics(options.extrinsics).T_bd, str(options.extrinsics))
 
 
 def _plant(reader: LogReader, model: RobotModel, mode: str, dynamics: str, with_truth: bool):
-    """A Scene rebuilt from the log's scenario (for ground-truth distances), else a plant."""
+    """A Scene rebuilt from the log's scenario or, for a log of
+    :mod:`hri_tools.sim.urdf_log`, its spheres (for ground-truth distances), else a
+    plant."""
     from hri_tools.sim.plant import Plant
     from hri_tools.sim.scene import Scene
 
@@ -148,22 +201,17 @@ def _plant(reader: LogReader, model: RobotModel, mode: str, dynamics: str, with_
             scene = Scene(sc.build_obstacles(), world=sc.world, mode=mode, model=model,
                           noise=False, rgb=False, dynamics=dynamics)
             return scene, scene.plant
+    if with_truth:  # a log of hri_tools.sim.urdf_log: its spheres, from the metadata
+        from hri_tools.sim.obstacles import WorldSpec
+        from hri_tools.sim.urdf_log import point_obstacles, spheres_from_metadata
+
+        spheres = spheres_from_metadata(meta)
+        if spheres:
+            scene = Scene(point_obstacles(spheres), world=WorldSpec(floor=False), mode=mode,
+                          model=model, noise=False, rgb=False, dynamics=dynamics)
+            return scene, scene.plant
     plant = Plant(mode, model=model, dynamics=dynamics)
     return None, plant
-
-
-def _start_state(reader: LogReader, topic: str, t_ns: int,
-                 tol_ns: int) -> tuple[JointMatch, tuple[str, ...]]:
-    """The joint state at ``t_ns`` and the order of its names, from the messages
-    logged within a second of it (the chunks there only); from the whole topic
-    when they do not bracket it."""
-    margin = tol_ns + JOINT_MARGIN_NS
-    near = reader.joint_states(topic, t_ns - margin, t_ns + margin)
-    match = near.at(t_ns, tol_ns)
-    if not match.matched:
-        near = reader.joint_states(topic)
-        match = near.at(t_ns, tol_ns)
-    return match, near.names
 
 
 def _json_list(text: str) -> list[str]:
@@ -178,11 +226,13 @@ def _json_list(text: str) -> list[str]:
 
 def replay_log(path: str | Path, config: Config | None = None,
                options: ReplayOptions | None = None, progress: Progress | None = None,
-               keep_clouds: bool = False, compiled: bool = True) -> ReplayRun:
+               keep_clouds: bool = False, compiled: bool = True, *,
+               on_frame: FrameCallback | None = None) -> ReplayRun:
     """Replay the log at ``path`` (see the module docstring).
 
     The control cycles between events run compiled (:mod:`cycles`), to the same
-    bits as in Python; ``compiled`` False runs every cycle in Python."""
+    bits as in Python; ``compiled`` False runs every cycle in Python. ``on_frame``
+    is called after each processed frame (:class:`FrameEvent`; the live view)."""
     cfg = config if config is not None else Config()
     opt = options if options is not None else ReplayOptions()
     path = Path(path)
@@ -194,48 +244,33 @@ def replay_log(path: str | Path, config: Config | None = None,
     t_setup = time.perf_counter()
     with contextlib.ExitStack() as es:
         reader, truncated = _open(path, es)
-        for topic in (schemas.DEPTH_TOPIC, schemas.JOINT_STATES_TOPIC):
-            if topic not in reader.topics:
-                raise ReplayError(f"{path}: no {topic} topic: nothing to replay")
         model = load_robot(cfg.robot)
         meta = reader.hri_metadata
         chain_name = meta.get("chain") or cfg.robot.controlled_chain
         chain = model.chain(chain_name)
         idx = model.chain_indices(chain_name)
-        ext = _extrinsics(reader, opt, tol_ns)
-        camera = reader.image_camera(schemas.DEPTH_TOPIC).camera
-        js_topic = schemas.JOINT_STATES_TOPIC
-        first = next(iter(reader.decoded(js_topic)), None)
-        if first is None:
-            raise ReplayError(f"{path}: {js_topic} has no messages")
-        missing = sorted(set(model.joint_names) - set(first[1].names))
-        if missing:
-            raise ReplayError(f"{path}: {js_topic} lacks joints {', '.join(missing)}")
-        first_ns = int(first[1].stamp_ns)
-        last = reader.last_stamp(js_topic)
-        last_ns = first_ns if last is None else last
+        topics = opt.topics or topics_from_config(cfg.topics)
+        first_ns, last_ns = joint_span(reader, model, topics.joints)
         start_ns = first_ns + (round(opt.start * 1e9) if opt.start else 0)
         end_ns = min(last_ns, first_ns + round(opt.end * 1e9)) if opt.end else last_ns
         if end_ns <= start_ns:
             raise ReplayError(f"{path}: empty time range [{start_ns / 1e9:g}, "
                               f"{end_ns / 1e9:g}] s")
-        js, names = _start_state(reader, js_topic, start_ns, tol_ns)
-        if not js.matched or js.position is None:
+        source = FrameSource(reader, model, topics, extrinsics=_extrinsics(opt),
+                             tolerance_ns=tol_ns, start_ns=start_ns, end_ns=end_ns + 1)
+        ext, camera = source.extrinsics, source.camera
+        notes = [*source.notes, *filter(None, [lens_note(camera, topics.depth)])]
+        js = state_at(reader, model, start_ns, tol_ns, topics.joints, when="at the start")
+        if js is None:
             raise ReplayError(f"{path}: no joint state at the start ({start_ns / 1e9:g} s)")
-        order = np.array([names.index(n) for n in model.joint_names])
-        q0 = np.asarray(js.position, float)[order]
-        bad = insane_joints(model.joint_names, q0, model.lower, model.upper)
-        if bad:
-            raise ReplayError(f"{path}: {js_topic}: joint {bad[0].joint} = {bad[0].value:.6g} "
-                              f"at the start is beyond the URDF limits (accepted up to "
-                              f"{bad[0].bound:.6g}): not a reading of this robot")
-        qd0 = (np.asarray(js.velocity, float)[order] if js.velocity is not None
-               else np.zeros(model.n))
+        q0, qd0 = js
         p0 = chain.link_pose(q0[idx])[:3, 3]
-        task = tasks.resolve_task(opt.task, meta, str(path), p0)
+        task, task_source = tasks.resolve_task(opt.task, meta, str(path), p0, cfg.task)
         terms = tasks.terms(task, opt.avoidance)
         cc = dataclasses.replace(cfg.controller, task=task.get("control", cfg.controller.task))
-        ctl = Controller(chain, cfg.robot.segments, tasks.reference(task, p0), cc, terms)
+        # a gripper's fingers (joints no chain commands) are held: repelled with the hand
+        segments = held_segments(model, chain, cfg.robot.segments, q0)
+        ctl = Controller(chain, segments, tasks.reference(task, p0), cc, terms)
         perception = Perception(model, cfg, opt.method, opt.remove_at)
         mode = opt.plant_mode or meta.get("plant_mode") or "inner_loop"
         dynamics = meta.get("plant_dynamics", "analytic")
@@ -243,13 +278,14 @@ def replay_log(path: str | Path, config: Config | None = None,
         es.callback(plant.close)
         plant.reset(q0, qd0, start_ns / 1e9)
         loop = ClosedLoop(ctl, perception, idx, plant.dt)
-        frames = log_frames(reader, model, ext, start_ns=start_ns, end_ns=end_ns + 1,
-                            tolerance_ns=tol_ns)
+        frames = source.frames(start_ns=start_ns, end_ns=end_ns + 1)
         pending = next(frames, None)
         skipped: list[tuple[float, str]] = []
         qs: list[Array] = []
         clouds: list[Array] = []
         removed: list[Array] = []
+        T_bd_t: list[float] = []  # per processed frame: its stamp (s) and T_bd
+        T_bd_frames: list[Array] = []
         truth_t: list[float] = []
         truth_robot: list[float] = []
         truth_chain: list[float] = []
@@ -275,13 +311,23 @@ def replay_log(path: str | Path, config: Config | None = None,
                 else:
                     assert pending.T_bd is not None
                     c1 = clock()
-                    cloud = loop.see(pending.stamp_ns / 1e9, pending.depth_mm, camera,
-                                     pending.T_bd, pending.q, plant.q(), keep_clouds)
+                    cloud = loop.see(pending.stamp_ns / 1e9, pending.depth, camera,
+                                     pending.T_bd, pending.q, plant.q(),
+                                     keep_clouds or on_frame is not None)
                     wall["perception"] += clock() - c1
+                    T_bd_t.append(pending.stamp_ns / 1e9)
+                    T_bd_frames.append(pending.T_bd)
                     c0 += clock() - c1
                     if keep_clouds:
                         clouds.append(cloud.points)
                         removed.append(cloud.removed_points)
+                    if on_frame is not None:
+                        on_frame(FrameEvent(
+                            pending.stamp_ns / 1e9, plant.q(), cloud.points,
+                            cloud.removed_points, pending.T_bd, loop.records.last(),
+                            truth_robot[-1] if truth_robot else np.nan, chain_name,
+                            ctl.links.names, ctl.links.radii, cc.rho, cc.eta_lim,
+                            camera_fixed=ext.T_bd is not None))
                 if progress is not None:
                     progress((t_ns - start_ns) / 1e9, (end_ns - start_ns) / 1e9)
                 pending = next(frames, None)
@@ -324,17 +370,22 @@ def replay_log(path: str | Path, config: Config | None = None,
         ref = ctl.reference
         return ReplayRun(
             log=str(path), label="with avoidance" if opt.avoidance else "without avoidance",
-            options=opt, task=task, terms=terms, chain=chain_name,
+            options=opt, task=task, task_source=task_source, notes=notes, terms=terms,
+            chain=chain_name,
             extrinsics=f"{ext.source}: {ext.detail}", dt=plant.dt, t0=start_ns / 1e9,
             records=loop.records.stacked(),
             q=np.concatenate(qs) if qs else np.zeros((0, model.n)), frames=loop.frames,
             skipped=skipped, truth_t=np.array(truth_t), truth_min_robot=np.array(truth_robot),
             truth_min_chain=np.array(truth_chain), segment_names=ctl.links.names,
             segment_radii=ctl.links.radii.copy(), k_p=cc.k_p, v_max=cc.v_max,
+            rho=cc.rho, eta_lim=cc.eta_lim,
             switches=[{"t": s.t, "tau": s.tau, "regulating": s.regulating,
                        "distance": s.distance} for s in ctl.switches],
             waypoints=[{"index": e.index, "t": e.t, "error": e.error}
                        for e in getattr(ref, "reached", [])],
             n_waypoints=len(getattr(ref, "points", [])), stop=ctl.stop_message,
             truncated=truncated, joint_names=model.joint_names, metadata=dict(meta),
-            obstacle_clouds=clouds, removed_clouds=removed, T_bd=ext.T_bd, timing=wall)
+            obstacle_clouds=clouds, removed_clouds=removed, T_bd=ext.T_bd,
+            T_bd_t=np.array(T_bd_t, dtype=float),
+            T_bd_frames=np.array(T_bd_frames, dtype=float).reshape(-1, 4, 4), timing=wall,
+            robot=cfg.robot)

@@ -1,138 +1,110 @@
-"""The dissertation's figure set for a simulation (Figs. 3.8-3.37): EE position,
-position error and orientation-error norm, Cartesian control, joint control,
-minimum link-obstacle distance with vs without avoidance, and the tracked path
-with the switch points."""
+"""The figure set of a simulation (the dissertation's Figs. 3.8-3.37), in the
+style of the replay's (:mod:`figure_panels`): EE position and reference,
+position and orientation errors, Cartesian control, joint control, the
+distances to the point obstacles with their thresholds and the with-minus-without
+difference, and for a circle the tracked path with the switch points."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hri_tools.plotting import save_png
-from hri_tools.replay.simulate import SimulationRun
+from hri_tools.replay import figure_style as fs
+from hri_tools.replay.figure_panels import (
+    FigureRun,
+    cartesian_figure,
+    distances_figure,
+    ee_position_figure,
+    errors_figure,
+    joints_figure,
+)
+
+if TYPE_CHECKING:  # matplotlib loads only when a figure is drawn
+    from matplotlib.figure import Figure
+
+    from hri_tools.replay.simulate import SimulationRun
+
+#: The figure files of a simulation (``trajectory`` for a circle task only).
+NAMES = ("ee_position", "errors", "cartesian_control", "joint_control", "min_distance",
+         "trajectory")
+
+#: Switch markers, one per run.
+MARKERS = ("o", "s", "^")
 
 
-def _label(run: SimulationRun) -> str:
+def run_label(run: SimulationRun) -> str:
+    """"with avoidance" or "without avoidance"."""
     return "with avoidance" if run.avoidance else "without avoidance"
 
 
-def _columns(runs: Sequence[SimulationRun], rows: int = 1):
-    import matplotlib.pyplot as plt
+def figure_run(run: SimulationRun) -> FigureRun:
+    """What the figures need of a simulation run (ground truth: the controlled
+    chain's collision geometry to the obstacles' spheres)."""
+    return FigureRun(
+        label=run_label(run), t=run.records["t"], records=run.records, truth_t=run.truth_t,
+        truth_min=run.truth_min, truth_what="controlled chain to obstacle surfaces",
+        segment_radii=run.segment_radii, rho=run.rho, eta_lim=run.eta_lim, v_max=run.v_max,
+        joint_names=run.joint_names, no_obstacle="no obstacle in this scenario")
 
-    # "(a) without, (b) with" as in the dissertation
-    order = sorted(runs, key=lambda r: r.avoidance)
-    fig, axes = plt.subplots(rows, len(order), figsize=(6.0 * len(order), 3.2 * rows + 0.6),
-                             squeeze=False, sharex=True)
-    return fig, axes, order
 
-
-def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path) -> list[Path]:
-    """Write the figure set for one scenario's runs (one, or with and without avoidance)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-
-    out = Path(out_dir)
-    name = runs[0].scenario
-    pose = runs[0].control == "pose"
-    paths = []
-    xyz = ("x", "y", "z")
-
-    fig, axes, order = _columns(runs)
-    for ax, r in zip(axes[0], order, strict=True):
-        t, p, pd = r.records["t"], r.records["p"], r.records["p_d"]
-        for i in range(3):
-            ax.plot(t, p[:, i], label=f"p_{xyz[i]}")
-            ax.plot(t, pd[:, i], "--", color=f"C{i}", lw=0.8)
-        ax.set_title(f"{name}: EE position, {_label(r)}")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("m")
-        ax.legend(fontsize=8)
-    paths.append(save_png(fig, out / "ee_position.png"))
-
-    fig, axes, order = _columns(runs, 2 if pose else 1)
-    for c, r in enumerate(order):
-        t = r.records["t"]
-        ax = axes[0][c]
-        for i, style in enumerate(("-", "--", "-.")):
-            ax.plot(t, r.records["e_p"][:, i], style, label=f"e_p{xyz[i]}")
-        ax.set_title(f"{name}: position error, {_label(r)}")
-        ax.set_ylabel("m")
-        ax.legend(fontsize=8)
-        if pose:
-            axes[1][c].plot(t, np.linalg.norm(r.records["e_o"], axis=1))
-            axes[1][c].set_ylabel("‖e_o‖")
-            axes[1][c].set_title("orientation-error norm")
-        axes[-1][c].set_xlabel("t (s)")
-    paths.append(save_png(fig, out / "errors.png"))
-
-    fig, axes, order = _columns(runs, 2 if pose else 1)
-    for c, r in enumerate(order):
-        t = r.records["t"]
-        for i in range(3):
-            axes[0][c].plot(t, r.records["v_p"][:, i], label=f"v_p{xyz[i]}")
-        axes[0][c].set_title(f"{name}: Cartesian control v_p, {_label(r)}")
-        axes[0][c].set_ylabel("m/s")
-        axes[0][c].legend(fontsize=8)
-        if pose:
-            for i in range(3):
-                axes[1][c].plot(t, r.records["v_o"][:, i], label=f"v_o{xyz[i]}")
-            axes[1][c].set_title("v_o")
-            axes[1][c].set_ylabel("rad/s")
-            axes[1][c].legend(fontsize=8)
-        axes[-1][c].set_xlabel("t (s)")
-    paths.append(save_png(fig, out / "cartesian_control.png"))
-
-    fig, axes, order = _columns(runs)
-    for ax, r in zip(axes[0], order, strict=True):
-        u = r.records["u"]
-        for i in range(u.shape[1]):
-            ax.plot(r.records["t"], u[:, i], lw=0.9, label=f"u_{i + 1}")
-        ax.set_title(f"{name}: joint control u, {_label(r)}")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("rad/s")
-        ax.legend(fontsize=7, ncol=4)
-    paths.append(save_png(fig, out / "joint_control.png"))
-
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.5, 3.8))
-    for r in sorted(runs, key=lambda r: r.avoidance):
-        eta = r.records["eta"]
-        ax.plot(r.records["t"], np.min(eta, axis=1), label=f"links, {_label(r)}")
-        if r.truth_t.size:
-            ax.plot(r.truth_t, r.truth_min, ":", label=f"surfaces (pybullet), {_label(r)}")
-    ax.set_title(f"{name}: minimum link-obstacle distance")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("m")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    paths.append(save_png(fig, out / "min_distance.png"))
-
-    if runs[0].task["type"] == "circle":
-        c = runs[0].task["circle"]
-        center = np.array(c["center"])
-        n = np.array(c["normal"]) / np.linalg.norm(c["normal"])
-        e1 = runs[0].records["p_d"][0] - center
-        e1 = (e1 - (e1 @ n) * n) / np.linalg.norm(e1 - (e1 @ n) * n)
-        e2 = np.cross(n, e1)
-        fig, axes, order = _columns(runs)
-        for ax, r in zip(axes[0], order, strict=True):
-            for arr, style, lab in ((r.records["p_d"], "-", "p_d"), (r.records["p"], "--", "p")):
-                rel = arr - center
-                ax.plot(rel @ e1, rel @ e2, style, label=lab)
+def trajectory_figure(runs: Sequence[SimulationRun], title: str = "") -> Figure:
+    """A circle task's path in the circle's plane (e₁ from the centre towards the
+    first reference point, e₂ = n × e₁; m): the reference p_d, each run's p and
+    where each run switched between tracking and regulation."""
+    c = runs[0].task["circle"]
+    center = np.array(c["center"], dtype=float)
+    n = np.array(c["normal"], dtype=float) / np.linalg.norm(c["normal"])
+    e1 = runs[0].records["p_d"][0] - center
+    e1 = e1 - (e1 @ n) * n
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    styles = fs.run_styles([run_label(r) for r in runs])
+    with fs.style():
+        fig, axes = fs.figure(1, 1, height=4.2, width=fs.WIDTH * 0.62, sharex=False)
+        ax = axes[0, 0]
+        rel = runs[0].records["p_d"] - center
+        ax.plot(rel @ e1, rel @ e2, color="k", lw=0.7, ls=(0, (1, 1.5)), label="reference p_d")
+        for i, (r, rs) in enumerate(zip(runs, styles, strict=True)):
+            rel = r.records["p"] - center
+            ax.plot(rel @ e1, rel @ e2, color=rs.color, ls=rs.ls, label=f"p ({rs.label})")
             t = r.records["t"]
-            for s in r.switches:
-                k = int(np.searchsorted(t, s["t"]))
-                if k < len(t):
-                    rel = r.records["p"][k] - center
-                    ax.plot(rel @ e1, rel @ e2, "o", mfc="none", color="k", ms=8)
-            ax.set_aspect("equal")
-            ax.set_title(f"{name}: tracking, {_label(r)} (O = switch)")
-            ax.set_xlabel("e₁ (m)")
-            ax.set_ylabel("e₂ (m)")
-            ax.legend(fontsize=8)
-        paths.append(save_png(fig, out / "trajectory.png"))
-    return paths
+            k = np.searchsorted(t, [s["t"] for s in r.switches])
+            k = k[k < len(t)]
+            if k.size:
+                rel = r.records["p"][k] - center
+                ax.plot(rel @ e1, rel @ e2, ls="none", marker=MARKERS[i % len(MARKERS)],
+                        mfc="none", mec=rs.color,
+                        ms=7, label=f"switch ({rs.label})")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("e₁ (m)")
+        ax.set_ylabel("e₂ (m)")
+        fs.legend(ax, loc="center", fontsize=6)
+        fig.suptitle(f"{title}End-effector path in the circle's plane")
+    return fig
+
+
+def simulation_figures(runs: Sequence[SimulationRun]) -> dict[str, Figure]:
+    """Every figure of :data:`NAMES` that applies to ``runs``, by name."""
+    fr = [figure_run(r) for r in runs]
+    title = f"{runs[0].scenario}: "
+    figs = {"ee_position": ee_position_figure(fr, title), "errors": errors_figure(fr, title),
+            "cartesian_control": cartesian_figure(fr, title),
+            "joint_control": joints_figure(fr, title),
+            "min_distance": distances_figure(fr, title, source="the point obstacles")}
+    if runs[0].task["type"] == "circle":
+        figs["trajectory"] = trajectory_figure(runs, title)
+    return figs
+
+
+def plot_run_figures(runs: Sequence[SimulationRun], out_dir: str | Path, *,
+                     fmt: str = "png") -> list[Path]:
+    """Write the figure set for one scenario's runs (one, or with and without
+    avoidance) into ``out_dir`` as ``NAME.fmt`` (png, svg or pdf)."""
+    from hri_tools.plotting import check_format
+
+    check_format(fmt)
+    return [fs.save(fig, out_dir, name, fmt) for name, fig in
+            simulation_figures(runs).items()]

@@ -1,112 +1,143 @@
-"""Metrics of a simulation run (``metrics.json`` of ``hri simulate``)."""
+"""Metrics of a simulation run (a run of ``hri simulate``'s ``metrics.json``), in
+the schema of a replay's (``metrics.schema.json``; docs/metrics.md): the fields
+that only a log has (frames, extrinsics, the whole robot's true distance) are
+null with their reason."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
 
+from hri_tools.config import Config
 from hri_tools.control.status import count
 from hri_tools.replay.claims import run_claims as run_claims  # sim_report's
+from hri_tools.replay.metrics import POSITION_ONLY, WAYPOINT_TOL, local_minima, stall_error
+from hri_tools.replay.metrics_common import (
+    NO_CYCLES,
+    NO_OBSTACLE,
+    NO_TASK_OPTION,
+    comparison,
+    error_stats,
+    link_distances,
+    min_distance,
+    put,
+    r12,
+    recoveries,
+    rotation_angle,
+    series,
+    switches,
+    task_completed,
+    waypoints,
+)
 from hri_tools.replay.simulate import SimulationRun
+from hri_tools.robot import limit_margin, load_robot
 
 SERIES_HZ = 50.0
-RECOVERY_TOL = 0.01  # m: the circle counts as tracked again under 1 cm
+TRUTH_HZ = 20.0  # simulate.TRUTH_EVERY cycles at 500 Hz
+NO_LOG = "a simulation reads no log"
+POINT_OBSTACLES = "a simulation sees point obstacles directly: no depth frames, no filter"
+CHAIN_ONLY = "hri simulate measures the controlled chain's links only"
+
+__all__ = ["compare", "run_claims", "run_metrics"]
 
 
-def _stats(x: np.ndarray) -> dict[str, float]:
-    x = x[np.isfinite(x)]
-    if not x.size:
-        return {"rms": math.nan, "max": math.nan, "final": math.nan}
-    return {"rms": float(np.sqrt(np.mean(x**2))), "max": float(x.max()), "final": float(x[-1])}
+def _nearest(p: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Per cycle, the obstacle centre nearest the end effector (NaN without any)."""
+    if centres.size == 0:
+        return np.full_like(p, np.nan)
+    d = np.linalg.norm(centres - p[:, None, :], axis=2)
+    return centres[np.arange(len(p)), np.argmin(d, axis=1)]
 
 
-def _finite(v: float) -> float | None:
-    return float(v) if math.isfinite(v) else None
+def run_metrics(run: SimulationRun, *, chain: str | None = None,
+                config: Config | None = None) -> dict[str, Any]:
+    """One run's entry of ``metrics.json``: errors, waypoint times, distances,
+    switches and recoveries, status counts, joint-limit margins, local minima,
+    whether the task was completed, and the 50 Hz series. ``chain`` is the
+    scenario's controlled chain (default: the bundled scenario's); ``config`` the
+    configuration of the run (default: the defaults), for the stall error."""
+    if chain is None:
+        from hri_tools.sim.scenarios import load_scenario
 
-
-def run_metrics(run: SimulationRun) -> dict[str, Any]:
-    """Errors over time, waypoint times, minimum distances, switches, status counts,
-    and whether the task was completed."""
+        chain = load_scenario(run.scenario).chain
+    cfg = config if config is not None else Config()
     R = run.records
     t = R["t"]
     e_p = np.linalg.norm(R["e_p"], axis=1)
-    e_o = np.linalg.norm(R["e_o"], axis=1)
+    pose = run.control == "pose"
+    e_o = rotation_angle(np.linalg.norm(R["e_o"], axis=1))
     eta = R["eta"]
-    step = max(1, round(1.0 / (SERIES_HZ * run.dt)))
-    eta_min = np.min(eta, axis=1) if eta.size else np.full(len(t), np.inf)
     out: dict[str, Any] = {
-        "scenario": run.scenario, "avoidance": run.avoidance,
-        "terms": dataclasses.asdict(run.terms), "plant": run.plant, "control": run.control,
-        "task": run.task["type"], "dt": run.dt, "cycles": len(t),
-        "simulated_s": float(len(t) * run.dt), "stopped": run.stop or None,
-        "position_error": _stats(e_p),
-        "orientation_error": _stats(e_o) if run.control == "pose" else None,
+        "label": "with avoidance" if run.avoidance else "without avoidance",
+        "options": {"method": None, "method_null_reason": POINT_OBSTACLES,
+                    "task": None, "task_null_reason": NO_TASK_OPTION,
+                    "avoidance": run.avoidance, "plant": run.plant},
+        "task": run.task, "control": run.control, "terms": dataclasses.asdict(run.terms),
+        "chain": chain, "dt_s": r12(run.dt), "cycles": len(t), "start_s": 0.0,
+        "duration_s": r12(len(t) * run.dt), "stopped": run.stop or None, "truncated": None,
     }
-    # waypoints: time to reach each, from the previous one (the first from t = 0)
-    if run.task["type"] == "waypoints":
-        times = [w["t"] for w in run.waypoints]
-        out["waypoints"] = {
-            "count": run.n_waypoints, "reached": len(times),
-            "times": times, "time_to_reach": list(np.diff([0.0, *times]).tolist()),
-            "errors": [w["error"] for w in run.waypoints]}
-    # distances: η to each segment's axis (what the method measures) and clearances
-    if eta.size and np.isfinite(eta).any():
-        k, j = np.unravel_index(int(np.nanargmin(eta)), eta.shape)
-        clear = eta - run.segment_radii[None, :]
-        out["min_link_distance"] = {
-            "value": float(eta[k, j]), "t": float(t[k]), "segment": run.segment_names[j],
-            "clearance": float(np.nanmin(clear)),
-            "by_segment": {n: float(np.nanmin(eta[:, i]))
-                           for i, n in enumerate(run.segment_names)}}
-    else:
-        out["min_link_distance"] = None
-    d_ee = R["d_ee"]
-    out["min_ee_obstacle_distance"] = (_finite(float(np.nanmin(d_ee)))
-                                       if np.isfinite(d_ee).any() else None)
-    out["ground_truth_min_distance"] = (_finite(float(run.truth_min.min()))
-                                        if run.truth_min.size else None)
-    # switches and the recovery of the tracking error after each resume
-    resumes = []
-    for s in run.switches:
-        if s["regulating"]:
-            continue
-        after = np.nonzero((t >= s["t"]) & (e_p < RECOVERY_TOL))[0]
-        back = float(t[after[0]] - s["t"]) if after.size else None
-        resumes.append({"t": s["t"], "recovered_after": back})
-    out["switches"] = [dict(s) for s in run.switches]
-    out["recoveries"] = resumes
+    put(out, "extrinsics", None, POINT_OBSTACLES)
+    put(out, "frames", None, POINT_OBSTACLES)
+    error_stats(out, "position_error", unit="m", values=e_p, reason=NO_CYCLES)
+    error_stats(out, "orientation_error", unit="rad", values=e_o if pose else np.zeros(0),
+                reason=NO_CYCLES if pose else POSITION_ONLY)
+    out["regulating_s"] = r12(float(R["regulating"].astype(bool).sum()) * run.dt)
+    link_distances(out, t=t, eta=eta, radii=run.segment_radii, names=run.segment_names)
+    min_distance(out, "min_ee_obstacle_distance_m", R["d_ee"],
+                 NO_CYCLES if not len(t) else NO_OBSTACLE)
+    put(out, "true_min_robot_obstacle_distance_m", None, CHAIN_ONLY)
+    put(out, "true_min_robot_obstacle_t_s", None, CHAIN_ONLY)
+    finite = np.isfinite(run.truth_min)
+    reason = "the scenario has no obstacles"
+    put(out, "true_min_chain_obstacle_distance_m",
+        r12(run.truth_min[finite].min()) if finite.any() else None, reason)
+    put(out, "true_min_chain_obstacle_t_s",
+        r12(run.truth_t[finite][np.argmin(run.truth_min[finite])]) if finite.any() else None,
+        reason)
+    out["true_distance_rate_hz"] = TRUTH_HZ if run.truth_t.size else None
+    out["switches"] = switches(run.switches)
+    out["switch_count"] = len(run.switches)
+    out["recoveries"] = recoveries(t, e_p, run.switches)
     out["status_counts"] = count(R["status"])
+    c = load_robot(cfg.robot).chain(chain)
+    if len(t):
+        m = limit_margin(R["theta"], c.lower, c.upper).min(axis=0)
+        out["joint_limit_margin_fraction"] = {n: r12(v) for n, v in
+                                              zip(c.joint_names, m, strict=True)}
+    else:
+        put(out, "joint_limit_margin_fraction", None, NO_CYCLES)
+    tol = float(run.task.get("tolerance", WAYPOINT_TOL)) if run.task["type"] == "waypoints" \
+        else WAYPOINT_TOL
+    err = stall_error(k_p=cfg.controller.k_p, v_max=cfg.controller.v_max, tolerance=tol)
+    out["local_minimum_error_m"] = r12(err)
+    out["local_minima"] = (local_minima(t, R["p"], R["p_d"],
+                                        _nearest(R["p"], run.obstacle_points), run.dt, err)
+                           if len(t) else [])
+    out["local_minimum_count"] = len(out["local_minima"])
     out["plant_scaled_cycles"] = run.plant_scaled
     if run.task["type"] == "waypoints":
-        done = out["waypoints"]["reached"] == run.n_waypoints
+        out["waypoints"] = waypoints(run.waypoints, run.n_waypoints)
     else:
-        done = (all(r["recovered_after"] is not None for r in resumes)
-                and bool(e_p.size) and float(e_p[-1]) < RECOVERY_TOL)
-    out["task_completed"] = bool(done and not run.stop)
+        put(out, "waypoints", None, f"the task is {run.task['type']}, not waypoints")
+    out["task_completed"] = task_completed(task_type=run.task["type"], e_p=e_p,
+                                           reached=len(run.waypoints), count=run.n_waypoints,
+                                           stopped=run.stop)
+    step = max(1, round(1.0 / (SERIES_HZ * run.dt)))
+    eta_min = np.min(eta, axis=1) if eta.size else np.full(len(t), np.nan)
+    clear_min = (np.min(eta - run.segment_radii[None, :], axis=1) if eta.size
+                 else np.full(len(t), np.nan))
     out["series"] = {
-        "hz": SERIES_HZ, "t": t[::step].tolist(), "position_error": e_p[::step].tolist(),
-        "orientation_error": e_o[::step].tolist(),
-        "min_link_distance": [_finite(x) for x in eta_min[::step].tolist()],
-        "ee_obstacle_distance": [_finite(x) for x in d_ee[::step].tolist()]}
+        "rate_hz": SERIES_HZ, "t_s": series(t, step), "position_error_m": series(e_p, step),
+        "orientation_error_rad": series(e_o, step) if pose else [],
+        "min_link_eta_m": series(eta_min, step), "min_link_clearance_m": series(clear_min, step),
+        "ee_obstacle_distance_m": series(R["d_ee"], step),
+        "true_t_s": series(run.truth_t, 1), "true_min_robot_obstacle_distance_m": [],
+        "true_min_chain_obstacle_distance_m": series(run.truth_min, 1)}
     return out
 
 
-def compare(with_avoidance: dict[str, Any], without: dict[str, Any]) -> dict[str, Any]:
-    """Minimum link-obstacle distances with vs without avoidance, overall and per segment."""
-    a, b = with_avoidance["min_link_distance"], without["min_link_distance"]
-    if a is None or b is None:
-        return {"min_link_distance": None}
-    segs = {n: {"avoidance": v, "no_avoidance": b["by_segment"][n],
-                "difference": v - b["by_segment"][n],
-                "larger_with_avoidance": v > b["by_segment"][n]}
-            for n, v in a["by_segment"].items()}
-    return {"min_link_distance": {"avoidance": a["value"], "no_avoidance": b["value"],
-                                  "difference": a["value"] - b["value"],
-                                  "larger_with_avoidance": a["value"] > b["value"]},
-            "by_segment": segs,
-            "ground_truth_min_distance": {
-                "avoidance": with_avoidance["ground_truth_min_distance"],
-                "no_avoidance": without["ground_truth_min_distance"]}}
+def compare(with_avoidance: dict[str, Any], without: dict[str, Any]) -> dict[str, Any] | None:
+    """The comparison section of two runs (:func:`metrics_common.comparison`)."""
+    return comparison({"avoidance": with_avoidance, "no_avoidance": without})

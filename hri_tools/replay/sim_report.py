@@ -10,8 +10,10 @@ from typing import Any
 
 from hri_tools.atomic import write_text
 from hri_tools.config import Config
+from hri_tools.replay.metrics_common import SCHEMA_VERSION, comparison
+from hri_tools.replay.provenance import versions
 from hri_tools.replay.sim_figures import plot_run_figures
-from hri_tools.replay.sim_metrics import compare, run_claims, run_metrics
+from hri_tools.replay.sim_metrics import run_claims, run_metrics
 from hri_tools.replay.simulate import SimulateError, plant_for, run_scenario
 from hri_tools.sim.scenarios import load_scenario
 
@@ -20,11 +22,12 @@ MODES = ("avoidance", "no_avoidance", "compare")
 
 def simulate(scenario: str, out_dir: str | Path, *, mode: str = "avoidance",
              config: Config | None = None, duration: float | None = None,
-             figures: bool = True, plant: str | None = None,
+             figures: bool = True, figure_format: str = "png", plant: str | None = None,
              progress: Callable[[str, int, int], None] | None = None) -> dict[str, Any]:
     """Run ``scenario`` (``mode``: with avoidance, without, or both) on ``plant``
     (see :func:`~hri_tools.replay.simulate.plant_for`) and write
-    ``out_dir/metrics.json`` (+ PNGs). Returns the metrics (with the time series).
+    ``out_dir/metrics.json`` (+ the figures, as ``figure_format``: png, svg or pdf).
+    Returns the metrics (with the time series).
 
     Without avoidance both repulsive fields and Algorithm I are off; the §3.4
     tracking → regulation switch stays as the scenario sets it (it is part of
@@ -40,16 +43,25 @@ def simulate(scenario: str, out_dir: str | Path, *, mode: str = "avoidance",
         cb = (lambda d, t, label=label: progress(label, d, t)) if progress else None
         runs.append(run_scenario(sc, avoidance=av, config=config, duration=duration,
                                  plant=plant, progress=cb))
-    metrics = {"avoidance" if r.avoidance else "no_avoidance": run_metrics(r) for r in runs}
-    out: dict[str, Any] = {"scenario": sc.name, "description": sc.description,
-                           "source": sc.source, "mode": mode, "plant": plant,
+    metrics = {"avoidance" if r.avoidance else "no_avoidance":
+               run_metrics(r, chain=sc.chain, config=config) for r in runs}
+    cfg = config if config is not None else Config()
+    out: dict[str, Any] = {"document": "metrics", "schema_version": SCHEMA_VERSION,
+                           "command": "simulate", "versions": versions(),
+                           "config_digest": cfg.digest(), "log": None,
+                           "log_null_reason": "a simulation reads no log",
+                           "scenario": sc.name, "scenario_description": sc.description,
+                           "scenario_source": sc.source,
+                           "compare": "avoidance" if mode == "compare" else None,
                            "runs": metrics}
     if mode == "compare":
-        out["comparison"] = compare(metrics["avoidance"], metrics["no_avoidance"])
+        out["comparison"] = comparison(metrics)
         out["claims"] = run_claims(sc.name, metrics)  # this row's own (others: script)
     out_dir = Path(out_dir)
-    out["figures"] = ([p.name for p in plot_run_figures(runs, out_dir)] if figures else [])
-    write_text(out_dir / "metrics.json", json.dumps(out, indent=2, allow_nan=False) + "\n")
+    out["figures"] = ([p.name for p in plot_run_figures(runs, out_dir, fmt=figure_format)]
+                      if figures else [])
+    write_text(out_dir / "metrics.json",
+               json.dumps(out, indent=2, sort_keys=True, allow_nan=False) + "\n")
     return out
 
 

@@ -74,6 +74,10 @@ class SimulationRun:
     truth_min: Array
     segment_names: tuple[str, ...]
     segment_radii: Array
+    joint_names: tuple[str, ...]  # the chain's joints, the columns of u
+    rho: float  # the controller's EE influence distance ρ (m)
+    eta_lim: float  # the link influence clearance η_lim − link radius (m)
+    v_max: float  # the controller's EE repulsion peak speed (m/s)
     switches: list[dict[str, float | bool]] = field(default_factory=list)
     waypoints: list[dict[str, float]] = field(default_factory=list)
     n_waypoints: int = 0
@@ -195,6 +199,8 @@ def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
         obstacles=[o.name for o in obstacles], obstacle_points=centres[:len(recs)].copy(),
         truth_t=np.array(truth_t), truth_min=np.array(truth_min),
         segment_names=ctl.links.names, segment_radii=ctl.links.radii.copy(),
+        joint_names=robot.chain(sc.chain).joint_names, rho=cc.rho, eta_lim=cc.eta_lim,
+        v_max=cc.v_max,
         switches=[{"t": s.t, "tau": s.tau, "regulating": s.regulating, "distance": s.distance}
                   for s in ctl.switches],
         waypoints=[{"index": e.index, "t": e.t, "error": e.error}

@@ -55,14 +55,16 @@ def _point(v: np.ndarray) -> list[float]:
 def profile_dict(fit: RobotFit, desc: RobotDescription) -> dict[str, Any]:
     """The ``robot:`` section for ``fit``: the URDF's absolute path, one chain ``arm``
     (:func:`main_chain`), its tip as target, and one segment per fitted cylinder
-    (``end`` = ``link``, both points in the link's frame, m)."""
+    (``end`` = ``link``, both points in the link's frame, m; ``fitted``: its ends lie
+    on the geometry)."""
     base, tip = main_chain(desc)
     segments: dict[str, Any] = {}
     for lf in fit.links:
         for name, c in zip(fit.segment_names(lf), lf.cylinders, strict=True):
             segments[name] = {"link": lf.link, "end": lf.link,
                               "radius": round(float(c.radius), 6),
-                              "offset": _point(c.a), "end_offset": _point(c.b)}
+                              "offset": _point(c.a), "end_offset": _point(c.b),
+                              "fitted": True}
     return {"urdf": str(Path(fit.urdf).resolve()), "controlled_chain": "arm",
             "chains": {"arm": {"base": base, "tip": tip}}, "target_link": tip,
             "segments": segments}

@@ -5,14 +5,19 @@ a → b: all three filter methods hold that cylinder (spheres (4.13)-(4.14),
 cylinders (Algorithm II, longer with caps), ellipsoids (4.20)-(4.23) pass through
 its rim), so a link whose geometry lies in its cylinders is removed by each.
 
-Per link, in the link's own frame: the smallest enclosing cylinder of the geometry's
-convex hull vertices (axis directions tried: the link frame's axes and the hull's
-principal axes, then refined by a local search; the cross-section is the smallest
-enclosing circle of the projected vertices, so the geometry lies inside exactly).
-Where one cylinder is loose, the link is cut by planes across the axis or a principal
-axis and each part gets its own cylinder, as long as a cut lowers the volume by
-``min_gain``. The parts together hold every surface point (each cylinder holds the
-convex hull of its part, re-measured after the ends are rounded: :func:`finish`).
+Per link, in the link's own frame: the enclosing cylinder of the geometry's convex
+hull vertices with the smallest *capsule* volume π r² (ℓ + 4r/3) (axis directions
+tried: the link frame's axes and the hull's principal axes, then refined by a local
+search; the cross-section is the smallest enclosing circle of the projected
+vertices, so the geometry lies inside exactly). The capsule, not the cylinder's own
+π r² ℓ, is what the spheres and ellipsoids of a segment grow to past its ends and
+sides (each bulges by up to about r), so a short, wide cylinder, whose shapes reach
+a radius beyond its flat ends, costs what it costs the filter: the fit prefers the
+axis along the geometry's length. Where one cylinder is loose, the link is cut by
+planes across the axis or a principal axis and each part gets its own cylinder, as
+long as a cut lowers the capsule volume by ``min_gain``. The parts together hold
+every surface point (each cylinder holds the convex hull of its part, re-measured
+after the ends are rounded: :func:`finish`).
 Coverage is measured on surface samples (seeded) and the volume ratio (cylinders'
 union over the convex hull) by seeded Monte Carlo.
 """
@@ -52,6 +57,13 @@ class Cylinder(NamedTuple):
     def volume(self) -> float:
         """π r² ℓ (m³)."""
         return float(np.pi * self.radius**2 * np.linalg.norm(self.b - self.a))
+
+    @property
+    def cost(self) -> float:
+        """What the fit minimises: the capsule volume π r² (ℓ + 4r/3) (m³), the flat
+        cylinder plus a ball of its radius (see the module docstring)."""
+        return float(np.pi * self.radius**2 * (np.linalg.norm(self.b - self.a)
+                                               + 4.0 * self.radius / 3.0))
 
 
 @dataclass(frozen=True)
@@ -134,11 +146,11 @@ def _candidates(points: Array) -> list[Array]:
 
 
 def fit_cylinder(points: Array, refine: bool = True) -> Cylinder:
-    """Smallest-volume enclosing cylinder of ``points`` (N, 3) over the tried axes: the
-    frame's axes and the principal axes, then (``refine``) a local search by rotations
-    of shrinking angle."""
+    """Enclosing cylinder of ``points`` (N, 3) of least :attr:`Cylinder.cost` over the
+    tried axes: the frame's axes and the principal axes, then (``refine``) a local
+    search by rotations of shrinking angle."""
     best = min((cylinder_along(points, u) for u in _candidates(points)),
-               key=lambda c: c.volume)
+               key=lambda c: c.cost)
     if not refine:
         return best
     for step in _STEPS:
@@ -149,7 +161,7 @@ def fit_cylinder(points: Array, refine: bool = True) -> Cylinder:
             e1, e2 = _basis(u)
             for axis in (e1, -e1, e2, -e2):
                 trial = cylinder_along(points, _rotate(u, axis, step))
-                if trial.volume < best.volume * (1 - 1e-9):
+                if trial.cost < best.cost * (1 - 1e-9):
                     best, improved = trial, True
                     break
     return best
@@ -199,8 +211,8 @@ def _points(tris: Array) -> Array:
 
 
 def _best_cut(tris: Array, cyl: Cylinder) -> tuple[float, list[tuple[Array, Cylinder]]] | None:
-    """The cut across one of the tried directions that most lowers the volume:
-    (parts' volume, [(triangles, cylinder)] × 2), or None."""
+    """The cut across one of the tried directions that most lowers the cost
+    (:attr:`Cylinder.cost`): (parts' cost, [(triangles, cylinder)] × 2), or None."""
     u = _axis(cyl)
     dirs = [u]
     for v in _candidates(_points(tris))[3:6]:  # the principal axes
@@ -215,7 +227,7 @@ def _best_cut(tris: Array, cyl: Cylinder) -> tuple[float, list[tuple[Array, Cyli
             if len(parts[0]) == 0 or len(parts[1]) == 0:
                 continue
             fits = [fit_cylinder(_points(p), refine=False) for p in parts]
-            vol = fits[0].volume + fits[1].volume
+            vol = fits[0].cost + fits[1].cost
             if best is None or vol < best[0]:
                 best = (vol, list(zip(parts, fits, strict=True)))
     return best
@@ -230,16 +242,16 @@ class Part(NamedTuple):
 
 
 def fit_link_cylinders(mesh: trimesh.Trimesh, *, max_parts: int = 3,
-                       min_gain: float = 0.2) -> list[Part]:
+                       min_gain: float = 0.1) -> list[Part]:
     """Cylinders holding a mesh (link frame; the fit passes the elements' convex hulls):
-    one, or up to ``max_parts`` where a cut lowers a part's cylinder volume by at least
-    the fraction ``min_gain``; each with the hull points of its part."""
+    one, or up to ``max_parts`` where a cut lowers a part's cost (capsule volume) by at
+    least the fraction ``min_gain``; each with the hull points of its part."""
     tris = np.asarray(mesh.triangles, dtype=float)
     parts = [(tris, fit_cylinder(_points(tris), refine=False))]
     while len(parts) < max_parts:
         options = [(i, _best_cut(m, c)) for i, (m, c) in enumerate(parts)]
-        gains = [(parts[i][1].volume - cut[0], i, cut[1]) for i, cut in options
-                 if cut is not None and cut[0] < (1 - min_gain) * parts[i][1].volume]
+        gains = [(parts[i][1].cost - cut[0], i, cut[1]) for i, cut in options
+                 if cut is not None and cut[0] < (1 - min_gain) * parts[i][1].cost]
         if not gains:
             break
         _, i, split = max(gains, key=lambda g: g[0])
@@ -315,7 +327,7 @@ def union_volume(cylinders: list[Cylinder], n: int, rng: np.random.Generator) ->
 
 
 def fit_link(link: str, geoms: list[Geometry], *, padding: float = 0.0, max_parts: int = 3,
-             min_gain: float = 0.2, spacing: float = 0.004, seed: int = 0) -> LinkFit:
+             min_gain: float = 0.1, spacing: float = 0.004, seed: int = 0) -> LinkFit:
     """Fit one link's cylinders and measure coverage and volume ratio."""
     import trimesh
     from scipy.spatial import ConvexHull, QhullError
@@ -336,12 +348,12 @@ def fit_link(link: str, geoms: list[Geometry], *, padding: float = 0.0, max_part
 
 
 def fit_robot(urdf: str | Path, *, padding: float = 0.0, max_parts: int = 3,
-              min_gain: float = 0.2, spacing: float = 0.004, seed: int = 0,
+              min_gain: float = 0.1, spacing: float = 0.004, seed: int = 0,
               progress: Callable[[int, int, str], None] | None = None) -> RobotFit:
     """Cylinders for every link of ``urdf`` with geometry, in the link frames.
 
     ``padding`` (m) grows every cylinder all round; ``max_parts`` cylinders at most
-    per link; ``min_gain``: the least volume fraction a cut must save; ``spacing``
+    per link; ``min_gain``: the least capsule-volume fraction a cut must save; ``spacing``
     (m): about one coverage sample per spacing² of surface; ``seed``: the sampling
     seed; ``progress(done, total, link)`` is called before each link.
     """

@@ -5,6 +5,13 @@ x_d = (u − c_x) z_p / (f s_x), y_d = (v − c_y) z_p / (f s_y), z_d = z_p, and
 base frame p_b = R_bd p_d + p_bd (4.12). Depth 0 is no reading; readings outside the
 working range [0.4, 4.0] m are gated out (dissertation §4.2). The cloud keeps the
 image layout (H, W, 3), so each point is still addressed by its pixel.
+
+A camera with lens distortion (:class:`~hri_tools.geometry.distortion.DistortedCamera`)
+replaces (u − c_x)/(f s_x) and (v − c_y)/(f s_y) by its per-pixel ray table
+(x/z, y/z of the undistorted ray, the ROS/OpenCV model): x_d = (x/z) z_p,
+y_d = (y/z) z_p. A pixel whose ray has no inverse (NaN in the table) is no reading.
+Depth is uint16 millimetres or float metres (:func:`depth_scale`); a float NaN is
+no reading.
 """
 
 from __future__ import annotations
@@ -108,11 +115,26 @@ def check_inputs(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
     return np.ascontiguousarray(d), T
 
 
+#: the ray table of a pinhole camera: none (the rays are separable)
+NO_RAYS = np.zeros((0, 0, 2))
+
+
+def ray_inputs(camera: PinholeCamera) -> tuple[Array, Array]:
+    """What the kernels take for the rays of ``camera``: ``xcol[u] = (u − c_x)/(f s_x)``
+    and the (H, W, 2) ray table of a distorted camera (:data:`NO_RAYS` for a pinhole)."""
+    xcol = (np.arange(camera.width) - float(camera.cx)) / float(camera.fx)
+    return xcol, (camera.rays if camera.distorted else NO_RAYS)
+
+
 @njit(parallel=True, cache=True)
-def _cloud_kernel(depth, scale, xcol, fy, cy, R, t, zmin, zmax, roi_c, roi_r2, points, status):
-    """(4.5) and (4.12) per pixel; ``xcol[u] = (u − c_x)/(f s_x)``; valid points with
-    ‖p − roi_c‖² ≥ roi_r2 get status 3 (roi_r2 = inf: no region of interest)."""
+def _cloud_kernel(depth, scale, xcol, fy, cy, rays, R, t, zmin, zmax, roi_c, roi_r2, points,
+                  status):
+    """(4.5) and (4.12) per pixel; ``xcol[u] = (u − c_x)/(f s_x)``, or, when ``rays`` is
+    not empty, the ray table ``rays[v, u]`` = (x/z, y/z) (NaN: no reading); valid
+    points with ‖p − roi_c‖² ≥ roi_r2 get status 3 (roi_r2 = inf: no region of
+    interest)."""
     h, w = depth.shape
+    use_rays = rays.shape[0] > 0
     nan = np.nan
     r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
     r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
@@ -123,9 +145,17 @@ def _cloud_kernel(depth, scale, xcol, fy, cy, R, t, zmin, zmax, roi_c, roi_r2, p
         yv = (v - cy) / fy
         for u in range(w):
             z = depth[v, u] * scale
+            if use_rays:  # a distorted camera: the pixel's ray from the table
+                xr = rays[v, u, 0]
+                yr = rays[v, u, 1]
+                if xr != xr:  # NaN: no ray, no reading
+                    z = 0.0
+            else:
+                xr = xcol[u]
+                yr = yv
             if z >= zmin and z <= zmax:
-                xd = xcol[u] * z
-                yd = yv * z
+                xd = xr * z
+                yd = yr * z
                 x = r00 * xd + r01 * yd + r02 * z + t0
                 y = r10 * xd + r11 * yd + r12 * z + t1
                 zz = r20 * xd + r21 * yd + r22 * z + t2
@@ -168,8 +198,8 @@ def depth_to_cloud(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
     else:
         points, status = out.points, out.status
     with kernel_threads(threads):
-        xcol = (np.arange(w) - float(camera.cx)) / float(camera.fx)
-        _cloud_kernel(d, depth_scale(d), xcol, float(camera.fy), float(camera.cy),
+        xcol, rays = ray_inputs(camera)
+        _cloud_kernel(d, depth_scale(d), xcol, float(camera.fy), float(camera.cy), rays,
                       np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]),
                       float(min_range), float(max_range), roi_c, roi_r2, points, status)
     return Cloud(points, status, None if roi is None else (roi_c.copy(), roi_r))
@@ -178,16 +208,17 @@ def depth_to_cloud(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
 def depth_to_cloud_reference(depth: ArrayLike, camera: PinholeCamera, T_bd: ArrayLike,
                              min_range: float = MIN_RANGE,
                              max_range: float = MAX_RANGE) -> Cloud:
-    """Plain numpy version of :func:`depth_to_cloud` (PinholeCamera.back_project, then
-    p_b = R_bd p_d + p_bd), for tests and benchmarks."""
+    """Plain numpy version of :func:`depth_to_cloud` (the camera's back_project, which
+    undoes a distortion by its own iteration, then p_b = R_bd p_d + p_bd), for tests
+    and benchmarks."""
     d, T = check_inputs(depth, camera, T_bd)
     z = d.astype(float) * depth_scale(d)
-    status = np.full(d.shape, VALID, dtype=np.uint8)
-    no = ~(z > 0)
-    status[no] = NO_READING
-    status[~no & ((z < min_range) | (z > max_range))] = OUT_OF_RANGE
     v, u = np.mgrid[0:d.shape[0], 0:d.shape[1]]
     p_d = camera.back_project(u, v, z)
+    status = np.full(d.shape, VALID, dtype=np.uint8)
+    no = ~(z > 0) | np.isnan(p_d[..., 0])
+    status[no] = NO_READING
+    status[~no & ((z < min_range) | (z > max_range))] = OUT_OF_RANGE
     p_b = transform_points(T, p_d.reshape(-1, 3)).reshape(p_d.shape)
     p_b[status != VALID] = np.nan
     return Cloud(p_b, status)

@@ -1,5 +1,6 @@
 """Simulation: the pybullet DIA10 stand-in plant, obstacles and an operator, a
-synthetic Kinect, scenarios, and recording them into logs.
+synthetic Kinect, scenarios, and recording them into logs; logs of any URDF robot
+(:mod:`~hri_tools.sim.urdf_log`).
 
 The names below are imported on first use (PEP 562, see :func:`hri_tools.lazy_exports`).
 """
@@ -44,6 +45,10 @@ _EXPORTS = {
     "parse_scenario": "scenarios",
     "scenario_names": "scenarios",
     "Scene": "scene",
+    "CameraSpec": "urdf_log",
+    "JointTrajectory": "urdf_log",
+    "SphereObstacle": "urdf_log",
+    "record_urdf_log": "urdf_log",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -1,4 +1,5 @@
-"""The robot plant: the DIA10 stand-in in pybullet, driven by joint velocity commands.
+"""The robot plant: the DIA10 stand-in (or the URDF of ``robot.urdf``) in pybullet,
+driven by joint velocity commands.
 
 Two modes:
 
@@ -66,7 +67,7 @@ dt, alpha, kinematic, u_cmd, cut, hit)``, in place on (q, qd)."""
 
 class ClosedFormStep(NamedTuple):
     """The plant's closed-form step for compiled loops (the arguments of
-    :data:`step_chain` but the command and the state): limits (15), dt, α and
+    :data:`step_chain` but the command and the state): limits (n, every movable joint), dt, α and
     whether the plant is kinematic."""
 
     lower: Array
@@ -97,7 +98,8 @@ class Distances:
 
 
 class Plant:
-    """The stand-in robot in a pybullet DIRECT server (fixed base, gravity on).
+    """The model's robot (its URDF; the stand-in by default) in a pybullet DIRECT
+    server (fixed base, gravity on).
 
     ``dt`` is the control period (default 1/500 s, the DIA10's inner loop rate);
     ``gain`` the inner velocity loop's K (1/s, ``gain·dt ≤ 1``); ``dynamics``
@@ -212,11 +214,11 @@ class Plant:
         return self.steps * self.dt_ns
 
     def q(self) -> Array:
-        """Joint positions (15, rad), in ``model.joint_names`` order."""
+        """Joint positions (n = ``model.n``, rad or m), in ``model.joint_names`` order."""
         return self._q.copy()
 
     def qdot(self) -> Array:
-        """Joint velocities (15, rad/s)."""
+        """Joint velocities (n, rad/s or m/s)."""
         return self._qdot.copy()
 
     def measure(self) -> tuple[Array, Array]:
@@ -227,7 +229,7 @@ class Plant:
         return q, self._qdot.copy()
 
     def reset(self, q: ArrayLike, qdot: ArrayLike | None = None, t: float = 0.0) -> None:
-        """Put the robot at ``q`` (15) with velocity ``qdot`` (default 0) and set the clock."""
+        """Put the robot at ``q`` (n) with velocity ``qdot`` (default 0) and set the clock."""
         q = self.model.check_q(q)
         bad = [n for n, v, lo, hi in zip(self.model.joint_names, q, self.model.lower,
                                          self.model.upper, strict=True) if not lo <= v <= hi]
@@ -263,7 +265,7 @@ class Plant:
 
     # ------------------------------------------------------------------ stepping
     def full_command(self, u: ArrayLike | tuple[str, ArrayLike]) -> Array:
-        """A 15-vector from ``u`` (15) or ``(chain, u_chain)`` (other joints get 0)."""
+        """An n-vector from ``u`` (n) or ``(chain, u_chain)`` (other joints get 0)."""
         if isinstance(u, tuple):
             idx, uc = self._chain_command(u)
             full = np.zeros(self.model.n)
@@ -356,7 +358,7 @@ class Plant:
                               self.mode == "kinematic")
 
     def state(self) -> tuple[Array, Array]:
-        """Copies of (θ, θ̇) (15 each)."""
+        """Copies of (θ, θ̇) (n each)."""
         return self._q.copy(), self._qdot.copy()
 
     def set_state(self, q: Array, qdot: Array, steps: int) -> None:

@@ -99,7 +99,7 @@ class Scene:
             self._synced_t = t
 
     def reset(self, q: ArrayLike) -> None:
-        """Robot to ``q`` (15), clock to 0, obstacles to their start."""
+        """Robot to ``q`` (n, every movable joint), clock to 0, obstacles to their start."""
         self.plant.reset(q)
         self._synced_t = None
         self._update_obstacles()

@@ -20,7 +20,8 @@ def test_simulate_json(tmp_path):
     assert r.exit_code == 0, r.output
     data = json.loads(r.output)
     assert data["scenario"] == "sim1" and set(data["runs"]) == {"avoidance"}
-    assert data["plant"] == "inner_loop"  # the default: the inner loop in closed form
+    # the default: the inner loop in closed form
+    assert data["runs"]["avoidance"]["options"]["plant"] == "inner_loop"
     assert (tmp_path / "o" / "metrics.json").exists()
 
 
@@ -31,7 +32,7 @@ def test_simulate_plant_option_and_no_avoidance_keeps_the_task_switch(tmp_path):
     assert r.exit_code == 0, r.output
     data = json.loads(r.output)
     run = data["runs"]["no_avoidance"]
-    assert data["plant"] == run["plant"] == "pybullet"
+    assert run["options"]["plant"] == "pybullet"
     terms = run["terms"]
     assert not (terms["link_repulsion"] or terms["ee_repulsion"] or terms["direction_change"])
     assert terms["task_switch"]

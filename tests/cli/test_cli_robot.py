@@ -31,8 +31,9 @@ def run(hri_cli):
     return call
 
 
-def test_version():
-    r = subprocess_run("--version")
+def test_version(run):
+    # in-process: tests/cli/test_cli_main.py runs --version through the console script
+    r = run("--version")
     assert r.returncode == 0 and r.stdout.strip() == f"hri {__version__}"
 
 

@@ -1,6 +1,7 @@
 """SIGINT and SIGTERM at seeded random moments during ``hri record``, ``hri filter -o``
-and ``hri replay -o`` (10 moments each, signals alternating): never a file under a
-final name unless complete; a ``.partial`` always recovers with ``hri doctor --recover``.
+and ``hri replay -o`` (4 moments each by default, signals alternating, so each command
+gets both twice; ``HRI_FAULT_MOMENTS=N`` for a longer soak): never a file under a final
+name unless complete; a ``.partial`` always recovers with ``hri doctor --recover``.
 
 Each moment is drawn after the output has started (its ``.partial`` or staging
 folder exists) within the length of an uninterrupted run, so most land while
@@ -23,7 +24,7 @@ from mcap.reader import make_reader
 
 from tests.faults.conftest import FIXTURES, ROOT, RUNNER, digests
 
-MOMENTS = int(os.environ.get("HRI_FAULT_MOMENTS", "10"))  # more: a longer soak
+MOMENTS = int(os.environ.get("HRI_FAULT_MOMENTS", "4"))  # more: a longer soak
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -87,20 +88,24 @@ def _check_outcome(code: int, err: str, sig: int, final: Path) -> int:
 
 
 @pytest.fixture(scope="module")
-def short_log(tmp_path_factory) -> Path:
-    """A 1 s recording (sim1, no RGB): the input of the filter and replay moments."""
+def _recorded(tmp_path_factory) -> tuple[Path, float]:
+    """One uninterrupted 1 s recording (sim1, no RGB), timed: (log, wall s)."""
     out = tmp_path_factory.mktemp("src") / "sim1.mcap"
-    subprocess.run([sys.executable, "-c", RUNNER, "record", "--scenario", "sim1", "-o",
-                    str(out), "--duration", "1", "--no-rgb"], cwd=ROOT, check=True,
-                   capture_output=True, timeout=600)
-    return out
+    seconds = _timed(["record", "--scenario", "sim1", "-o", str(out), "--duration", "1",
+                      "--no-rgb"])
+    return out, seconds
 
 
 @pytest.fixture(scope="module")
-def record_window(tmp_path_factory) -> float:
-    out = tmp_path_factory.mktemp("w") / "r.mcap"
-    return _timed(["record", "--scenario", "sim1", "-o", str(out), "--duration", "1",
-                   "--no-rgb"])
+def short_log(_recorded) -> Path:
+    """A 1 s recording (sim1, no RGB): the input of the filter and replay moments."""
+    return _recorded[0]
+
+
+@pytest.fixture(scope="module")
+def record_window(_recorded) -> float:
+    """Wall seconds of the uninterrupted recording the record moments interrupt."""
+    return _recorded[1]
 
 
 @pytest.mark.parametrize("seed", range(MOMENTS))

@@ -45,7 +45,8 @@ def test_pool_errors_come_back_as_one_line(items, cls, message):
 
 
 def test_dask_errors_come_back_as_one_line():
-    distributed = pytest.importorskip("dask.distributed")
+    from dask import distributed  # a hard dependency: fail, never skip
+
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster, \
             pytest.raises(WorkerInputError, match=r"^item1\.mcap: odd$"):

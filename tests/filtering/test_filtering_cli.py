@@ -16,7 +16,7 @@ from hri_tools.config import Config
 from hri_tools.filtering import RobotFilter
 from hri_tools.filtering import labels as lab
 from hri_tools.filtering.export import LABELS_TOPIC, OBSTACLES_TOPIC, ROBOT_TOPIC
-from hri_tools.filtering.logrun import log_extrinsics, log_frames
+from hri_tools.frames import log_extrinsics, log_frames
 from hri_tools.logs import LogReader, schemas
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,7 +73,7 @@ def test_filter_writes_an_mcap_with_clouds_and_labels(_run, log: Path, tmp_path:
         cam = r.image_camera().camera
         f = RobotFilter.from_config(robot, Config())  # what the CLI runs by default
         for k, fr in enumerate(log_frames(r, robot, log_extrinsics(r))):
-            expected = f(fr.depth_mm, cam, fr.T_bd, fr.q).labels
+            expected = f(fr.depth, cam, fr.T_bd, fr.q).labels
             np.testing.assert_array_equal(labels[k], expected)
             assert kept[k] == int((expected == lab.KEPT).sum())
             codes = robot_clouds[k].fields["link"]

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from hri_tools.errors import InputError
-from hri_tools.filtering import METHODS, FilterError, RobotFilter
+from hri_tools.filtering import METHODS, RobotFilter
 from hri_tools.filtering.accuracy import score, total
-from hri_tools.filtering.logrun import Extrinsics, joint_order, log_extrinsics, log_frames, tf_chain
+from hri_tools.filtering.logrun import LogFrame, filter_frames
 from hri_tools.filtering.reference import label_reference
-from hri_tools.geometry.transforms import rpy_to_matrix
+from hri_tools.frames import FramesError, FrameSource, joint_order
 from hri_tools.logs import LogReader, schemas
 from hri_tools.sensing import depth_to_cloud
 
@@ -25,72 +25,79 @@ FIXTURES = sorted(p for p in (ROOT / "fixtures").glob("*.mcap")
 assert FIXTURES, f"no fixture logs in {ROOT / 'fixtures'}"  # a hard dependency: fail, never skip
 
 
-def test_tf_chain_composes_and_inverts() -> None:
-    A = np.eye(4)
-    A[:3, :3] = rpy_to_matrix([0.1, 0.2, 0.3])
-    A[:3, 3] = [1, 2, 3]
-    B = np.eye(4)
-    B[:3, 3] = [0.025, 0, 0]
-    tf = {("base", "rgb"): A, ("rgb", "depth"): B}
-    np.testing.assert_allclose(tf_chain(tf, "base", "depth"), A @ B)
-    np.testing.assert_allclose(tf_chain(tf, "depth", "base"), np.linalg.inv(A @ B), atol=1e-12)
-    assert tf_chain(tf, "base", "elsewhere") is None
+def _robot_for(fixture: Path, default):
+    """The fixture's robot: its profile ``fixtures/<robot>.yaml`` when the log names
+    another robot (panda_approach.mcap: panda.yaml), else the stand-in."""
+    from hri_tools import config as cfg
+    from hri_tools.robot import load_robot
 
-
-def test_ground_truth_extrinsics_nearest_within_tolerance() -> None:
-    poses = np.stack([np.eye(4) * 1.0, np.eye(4) * 1.0])
-    poses[1, 0, 3] = 5.0
-    ext = Extrinsics("ground_truth", "gt", stamps_ns=np.array([0, 100]), poses=poses,
-                     tolerance_ns=20)
-    assert ext.at(10)[0, 3] == 0.0
-    assert ext.at(95)[0, 3] == 5.0
-    assert ext.at(50) is None
+    with LogReader(fixture) as r:
+        name = r.hri_metadata.get("robot", "")
+    profile = ROOT / "fixtures" / f"{name}.yaml"
+    return load_robot(cfg.load(profile).robot) if name and profile.is_file() else default
 
 
 def test_extrinsics_sources(tmp_path: Path, robot, small_log) -> None:
     src = FIXTURES[0]
     with LogReader(small_log(tmp_path / "a.mcap", src)) as r:
-        a = log_extrinsics(r)
-        assert a.source == "tf_static"
+        a = FrameSource(r, robot).extrinsics
+        assert a.source == "tf_static" and a.T_bd is not None
     with LogReader(small_log(tmp_path / "b.mcap", src, tf_static=False)) as r:
-        b = log_extrinsics(r)
+        b = FrameSource(r, robot).extrinsics
         assert b.source == "ground_truth"
         stamp = next(iter(r.images(schemas.DEPTH_TOPIC))).stamp_ns
-        np.testing.assert_allclose(b.at(stamp), a.T_bd, atol=1e-6)
+        np.testing.assert_allclose(b.at(stamp).T, a.T_bd, atol=1e-6)
     with LogReader(small_log(tmp_path / "c.mcap", src, tf_static=False,
-                             ground_truth=False)) as r, pytest.raises(FilterError) as exc:
-        log_extrinsics(r)
-    assert isinstance(exc.value, InputError) and "no extrinsics" in str(exc.value)
+                             ground_truth=False)) as r, pytest.raises(FramesError) as exc:
+        FrameSource(r, robot)
+    assert isinstance(exc.value, InputError) and "not in the TF tree" in str(exc.value)
+    assert exc.value.frame == schemas.DEPTH_FRAME and exc.value.topic == schemas.DEPTH_TOPIC
 
 
 def test_missing_joints_and_gaps(tmp_path: Path, robot, small_log) -> None:
     src = FIXTURES[0]
     with LogReader(small_log(tmp_path / "d.mcap", src, drop_joint="arm_right_joint_4_u")) as r, \
-            pytest.raises(FilterError, match="arm_right_joint_4_u"):
+            pytest.raises(FramesError, match="arm_right_joint_4_u"):
         joint_order(r, robot)
     with LogReader(src) as r:
         stamps = [f.stamp_ns for f in r.images(schemas.DEPTH_TOPIC)][:5]
     gap = (stamps[2] - 40_000_000, stamps[2] + 40_000_000)  # no joint state near frame 2
     with LogReader(small_log(tmp_path / "e.mcap", src, n=5, joint_gap=gap)) as r:
-        frames = list(log_frames(r, robot, log_extrinsics(r)))
+        frames = list(FrameSource(r, robot).frames())
     skipped = [bool(f.skipped) for f in frames]
     assert skipped[0] is False and skipped[2] is True and skipped[4] is False
     assert frames[2].skipped.startswith("joint state") and frames[2].q is None
     assert frames[0].q.shape == (robot.n,)
 
 
+def test_filter_frames_passes_skipped_frames_and_times_the_rest(tmp_path: Path, robot,
+                                                                small_log) -> None:
+    src = FIXTURES[0]
+    with LogReader(src) as r:
+        stamps = [f.stamp_ns for f in r.images(schemas.DEPTH_TOPIC)][:5]
+    gap = (stamps[2] - 40_000_000, stamps[2] + 40_000_000)
+    with LogReader(small_log(tmp_path / "f.mcap", src, n=5, joint_gap=gap)) as r:
+        s = FrameSource(r, robot)
+        out = list(filter_frames(s.frames(), RobotFilter(robot, "spheres"), s.camera))
+    assert all(isinstance(f, LogFrame) for f in out)
+    assert out[2].skipped and out[2].result is None
+    assert out[4].result is not None and out[4].seconds > 0
+    assert out[4].result.labels.shape == out[4].depth.shape
+
+
 @pytest.mark.parametrize("fixture", FIXTURES, ids=lambda p: p.stem)
 def test_fast_path_equals_reference_on_fixture_frames(robot, fixture: Path) -> None:
     """Every 6th frame by default; HRI_FULL_FIXTURE_CHECK=1 checks every frame."""
     step = 1 if os.environ.get("HRI_FULL_FIXTURE_CHECK") else 6
+    robot = _robot_for(fixture, robot)
     filters = {m: RobotFilter(robot, m) for m in METHODS}
     n = 0
     with LogReader(fixture) as r:
         cam = r.image_camera().camera
-        for k, fr in enumerate(log_frames(r, robot, log_extrinsics(r))):
+        for k, fr in enumerate(FrameSource(r, robot).frames()):
             if k % step or fr.skipped:
                 continue
-            cloud = depth_to_cloud(fr.depth_mm, cam, fr.T_bd)
+            cloud = depth_to_cloud(fr.depth, cam, fr.T_bd)
             for f in filters.values():
                 labels, shapes = f.label_cloud(cloud, cam, fr.T_bd, fr.q)
                 ref = label_reference(cloud, shapes, shapes.enlarged(f.reach_margin),
@@ -100,9 +107,11 @@ def test_fast_path_equals_reference_on_fixture_frames(robot, fixture: Path) -> N
     assert n >= 5
 
 
-@pytest.mark.parametrize("fixture", FIXTURES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("fixture", [f for f in FIXTURES if _robot_for(f, None) is None],
+                         ids=lambda p: p.stem)
 def test_default_methods_remove_the_robot_on_fixtures(robot, fixture: Path) -> None:
-    """≥ 99 % of the ground-truth robot points go, for spheres, ellipsoids and capped
+    """The stand-in's fixtures (another robot's have their own bars, docs/own-robot.md):
+    ≥ 99 % of the ground-truth robot points go, for spheres, ellipsoids and capped
     cylinders; plain cylinders (Observation 1) leave the joints (≥ 95 %)."""
     variants = {"spheres": RobotFilter(robot, "spheres"),
                 "ellipsoids": RobotFilter(robot, "ellipsoids"),
@@ -111,12 +120,12 @@ def test_default_methods_remove_the_robot_on_fixtures(robot, fixture: Path) -> N
     scores: dict[str, list] = {k: [] for k in variants}
     with LogReader(fixture) as r:
         cam = r.image_camera().camera
-        for k, fr in enumerate(log_frames(r, robot, log_extrinsics(r), with_labels=True)):
+        for k, fr in enumerate(FrameSource(r, robot).frames(with_labels=True)):
             if k % 3 or fr.skipped:
                 continue
             assert fr.gt is not None
             for name, f in variants.items():
-                scores[name].append(score(f(fr.depth_mm, cam, fr.T_bd, fr.q).labels, fr.gt))
+                scores[name].append(score(f(fr.depth, cam, fr.T_bd, fr.q).labels, fr.gt))
     for name, s in scores.items():
         acc = total(s)
         assert acc.robot_points > 10_000

@@ -19,7 +19,7 @@ def test_ros_definitions_equal_the_typestore(store: Stores, type_name: str) -> N
 
 def test_every_log_type_has_a_definition() -> None:
     assert set(ROS_TYPES) == {sch.IMAGE, sch.CAMERA_INFO, sch.JOINT_STATE, sch.TF_MESSAGE,
-                              sch.POSE_STAMPED, sch.POSE_ARRAY, sch.POINT_CLOUD2}
+                              sch.POSE_STAMPED, sch.POSE_ARRAY, sch.POINT_CLOUD2, sch.STRING}
 
 
 def test_target_observation_definition_is_what_the_typestore_generates() -> None:

@@ -43,8 +43,17 @@ def test_dask_local_cluster_gives_the_same_results():
     assert got == run_batch(work, items)
 
 
-def test_dask_unreachable_address():
-    import dask.distributed  # noqa: F401  (a hard dependency: fail, never skip)
+def test_dask_unreachable_address(monkeypatch):
+    from dask import distributed  # a hard dependency: fail, never skip
 
+    real = distributed.Client
+    asked = []
+
+    def quick(address, *, timeout, **kw):  # the library's connect timeout, cut to 1 s
+        asked.append(timeout)
+        return real(address, timeout="1s", **kw)
+
+    monkeypatch.setattr(distributed, "Client", quick)
     with pytest.raises(BatchError, match="cannot connect"):
         run_batch(work, [1], dask_address="tcp://127.0.0.1:9")
+    assert len(asked) == 1 and asked[0]  # the library gives up after a bounded wait

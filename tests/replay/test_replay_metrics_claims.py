@@ -30,7 +30,7 @@ def test_a_stall_short_of_the_reference_with_the_obstacle_beyond_is_a_local_mini
     p_d = np.tile([0.0, 0.0, 0.006], (len(t), 1))
     beyond = np.tile([0.0, 0.0, 0.15], (len(t), 1))
     (ep,) = local_minima(t, p, p_d, beyond, dt)
-    assert ep["duration"] >= STALL_TIME and math.isclose(ep["error"], 0.006)
+    assert ep["duration_s"] >= STALL_TIME and math.isclose(ep["error_m"], 0.006)
     assert local_minima(t, p, p_d, -beyond, dt) == []  # obstacle behind: not between
     at = np.tile([0.0, 0.0, STALL_ERROR / 2], (len(t), 1))
     assert local_minima(t, p, at, beyond, dt) == []
@@ -51,7 +51,7 @@ def test_the_stall_error_follows_the_gains_so_a_stiff_balance_is_still_detected(
     beyond = np.tile([0.0, 0.0, 0.15], (len(t), 1))
     assert local_minima(t, p, p_d, beyond, dt) == []
     (ep,) = local_minima(t, p, p_d, beyond, dt, err)
-    assert math.isclose(ep["error"], 0.0015)
+    assert math.isclose(ep["error_m"], 0.0015)
 
 
 def test_exp2_operator_between_the_arm_and_a_waypoint_makes_a_local_minimum():
@@ -59,23 +59,27 @@ def test_exp2_operator_between_the_arm_and_a_waypoint_makes_a_local_minimum():
     avoidance); the corner is reached after the hand is withdrawn; without
     avoidance there is no balance point."""
     log = FIXTURES / "exp2_closed_loop.mcap"
-    a = replay_metrics(replay_log(log, options=ReplayOptions(ground_truth=False)), "")
+    a = replay_metrics(replay_log(log, options=ReplayOptions(ground_truth=False)))
     b = replay_metrics(replay_log(log, options=ReplayOptions(avoidance=False,
-                                                             ground_truth=False)), "")
-    assert a["local_minima"] and sum(e["duration"] for e in a["local_minima"]) > 2.0
-    assert a["waypoints"]["reached"] == 4
-    assert a["waypoints"]["times"][-1] > a["local_minima"][-1]["end"]  # resumed after
-    assert b["local_minima"] == [] and b["waypoints"]["times"][-1] < a["local_minima"][-1]["end"]
+                                                             ground_truth=False)))
+    assert a["local_minima"] and sum(e["duration_s"] for e in a["local_minima"]) > 2.0
+    assert a["waypoints"]["reached"] == 4 and a["local_minimum_count"] == len(a["local_minima"])
+    assert a["waypoints"]["times_s"][-1] > a["local_minima"][-1]["end_s"]  # resumed after
+    assert b["local_minima"] == []
+    assert b["waypoints"]["times_s"][-1] < a["local_minima"][-1]["end_s"]
 
 
 def _run(eta: float, t_near: float, *, wp_end: float | None = 10.0, stop: str = "",
          d_ee: float = 0.3, switches: int = 0) -> dict:
-    m = {"min_link_distance": {"value": eta, "t": t_near}, "simulated_s": 20.0,
-         "task": "waypoints" if wp_end is not None else "circle", "task_completed": True,
-         "stopped": stop or None, "min_ee_obstacle_distance": d_ee,
-         "switches": [{"t": 1.0}] * switches, "position_error": {"max": 0.001}}
+    m = {"min_link_eta_m": None if math.isinf(eta) else eta,
+         "min_link_eta_t_s": None if math.isnan(t_near) else t_near,
+         "start_s": 0.0, "duration_s": 20.0,
+         "task": {"type": "waypoints" if wp_end is not None else "circle"},
+         "task_completed": True, "stopped": stop or None, "min_ee_obstacle_distance_m": d_ee,
+         "switches": [{"t_s": 1.0}] * switches, "position_error_max_m": 0.001,
+         "waypoints": None}
     if wp_end is not None:
-        m["waypoints"] = {"reached": 4, "count": 4, "times": [1.0, 2.0, 3.0, wp_end]}
+        m["waypoints"] = {"reached": 4, "count": 4, "times_s": [1.0, 2.0, 3.0, wp_end]}
     return m
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hri_tools.config import Config
 from hri_tools.replay.metrics import replay_metrics
 from hri_tools.replay.run import ReplayOptions, replay_log
 
@@ -16,13 +15,13 @@ def test_calibration_scene_has_no_obstacle_nearer_than_1_m() -> None:
     """The calibration recording has no obstacle near the robot; a leftover robot pixel
     at t = 0.534 s (frame 16) once became one at 0.2 m from a link."""
     run = replay_log(FIXTURES / "calibration.mcap", options=ReplayOptions(end=1.0))
-    m = replay_metrics(run, Config().digest())
-    lc = m["min_link_clearance"]
-    assert lc is None or lc["value"] >= 1.0
-    assert m["min_ee_obstacle_distance"] is None or m["min_ee_obstacle_distance"] >= 1.0
+    m = replay_metrics(run)
+    lc = m["min_link_clearance_m"]
+    assert lc is None or lc >= 1.0
+    assert m["min_ee_obstacle_distance_m"] is None or m["min_ee_obstacle_distance_m"] >= 1.0
     frames = m["frames"]
     assert frames["isolated_total"] >= 1  # the leftover pixel, dropped and reported
-    assert frames["isolated_total"] == sum(n for _, n in frames["isolated_per_frame"])
+    assert frames["isolated_total"] == sum(e["count"] for e in frames["isolated_per_frame"])
     assert len(run.frames.isolated) == len(run.frames.t)
 
 
@@ -32,6 +31,6 @@ def test_without_the_criterion_the_phantom_comes_back() -> None:
 
     cfg = from_dict({"filter": {"min_neighbours": 0}})
     run = replay_log(FIXTURES / "calibration.mcap", cfg, ReplayOptions(end=1.0))
-    m = replay_metrics(run, "")
-    assert m["min_link_clearance"] is not None and m["min_link_clearance"]["value"] < 1.0
+    m = replay_metrics(run, config=cfg)
+    assert m["min_link_clearance_m"] is not None and m["min_link_clearance_m"] < 1.0
     assert m["frames"]["isolated_total"] == 0

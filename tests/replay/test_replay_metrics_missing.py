@@ -7,10 +7,10 @@ from hri_tools.replay.claims import EXPERIMENT_CLAIMS, experiment_claims, run_cl
 
 
 def _run(d_ee: float | None) -> dict:
-    return {"min_link_distance": {"value": 0.18, "t": 5.0}, "simulated_s": 20.0,
-            "task": "circle", "task_completed": True, "stopped": None,
-            "min_ee_obstacle_distance": d_ee, "switches": [],
-            "position_error": {"max": 0.001}}
+    return {"min_link_eta_m": 0.18, "min_link_eta_t_s": 5.0, "start_s": 0.0,
+            "duration_s": 20.0, "task": {"type": "circle"}, "task_completed": True,
+            "stopped": None, "min_ee_obstacle_distance_m": d_ee, "switches": [],
+            "position_error_max_m": 0.001, "waypoints": None}
 
 
 def test_sim5_without_an_obstacle_near_the_ee_is_not_shown_and_does_not_crash():
@@ -20,10 +20,10 @@ def test_sim5_without_an_obstacle_near_the_ee_is_not_shown_and_does_not_crash():
 
 
 def _exp(t_min: float | None, d: float | None) -> dict:
-    return {"ground_truth": {"min_robot_obstacle": d, "t_min": t_min},
-            "task_completed": True, "position_error": {"final": 0.001},
+    return {"true_min_robot_obstacle_distance_m": d, "true_min_robot_obstacle_t_s": t_min,
+            "task_completed": True, "position_error_final_m": 0.001,
             "switch_count": 0, "regulating_s": 0.0, "local_minima": [],
-            "start_s": 0.0, "replayed_s": 10.0}
+            "start_s": 0.0, "duration_s": 10.0, "waypoints": None}
 
 
 def test_experiment_claims_without_ground_truth_are_not_shown():

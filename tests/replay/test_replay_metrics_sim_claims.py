@@ -17,11 +17,11 @@ def _circle(eta: float, t_near: float = 9.0, *, peak: float = 1e-4,
     e = np.full(len(t), base)
     for s in (5.0, 12.0):
         e[(t > s) & (t < s + 0.3)] = peak
-    return {"min_link_distance": {"value": eta, "t": t_near}, "simulated_s": 20.0,
-            "task": "circle", "task_completed": True, "stopped": None,
-            "min_ee_obstacle_distance": 0.19, "switches": [{"t": 5.0}, {"t": 12.0}],
-            "position_error": {"max": peak},
-            "series": {"t": t.tolist(), "position_error": e.tolist()}}
+    return {"min_link_eta_m": eta, "min_link_eta_t_s": t_near, "start_s": 0.0,
+            "duration_s": 20.0, "task": {"type": "circle"}, "task_completed": True,
+            "stopped": None, "min_ee_obstacle_distance_m": 0.19,
+            "switches": [{"t_s": 5.0}, {"t_s": 12.0}], "position_error_max_m": peak,
+            "waypoints": None, "series": {"t_s": t.tolist(), "position_error_m": e.tolist()}}
 
 
 def _shown(name: str, runs: dict, others: dict | None = None) -> dict[str, bool]:

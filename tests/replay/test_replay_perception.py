@@ -9,7 +9,7 @@ import pytest
 
 from hri_tools.config import from_dict
 from hri_tools.filtering import labels as lab
-from hri_tools.filtering.logrun import log_extrinsics, log_frames
+from hri_tools.frames import log_extrinsics, log_frames
 from hri_tools.logs import LogReader, schemas
 from hri_tools.replay.perception import Perception, PerceptionError, voxel_downsample
 
@@ -30,8 +30,8 @@ def test_both_removes_either_robot(robot) -> None:
             if fr.skipped or k % 7:
                 continue
             q_rep = np.clip(fr.q + rng.normal(0, 0.15, robot.n), robot.lower, robot.upper)
-            got = per(fr.depth_mm, cam, fr.T_bd, fr.q, q_rep, with_removed=True)
-            res = per.filter(fr.depth_mm, cam, fr.T_bd, q_rep)
+            got = per(fr.depth, cam, fr.T_bd, fr.q, q_rep, with_removed=True)
+            res = per.filter(fr.depth, cam, fr.T_bd, q_rep)
             pts = res.cloud.points[res.labels == lab.KEPT]
             shapes = per.filter.shapes(fr.q)
             hit = np.zeros(len(pts), dtype=bool)

@@ -79,7 +79,8 @@ def test_jobs_and_dask_give_the_serial_results(closed_loop_log, circle_log, tmp_
     pooled = run_many(jobs("pool"), n_jobs=2)
     from dask import distributed  # a hard dependency: fail, never skip
 
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+    # one worker process (the pool above already runs two): both jobs cross to it
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         dasked = run_many(jobs("dask"), dask_address=cluster.scheduler_address)
     for tag in ("pool", "dask"):

@@ -50,11 +50,13 @@ def test_sim1_reaches_the_waypoints_and_avoidance_keeps_links_farther(sim1_runs)
     ma, mb = run_metrics(a), run_metrics(b)
     for m in (ma, mb):
         assert m["waypoints"]["reached"] == 4 and m["task_completed"] and m["stopped"] is None
-        assert np.all(np.diff(m["waypoints"]["times"]) > 0)
+        assert np.all(np.diff(m["waypoints"]["times_s"]) > 0)
         assert m["cycles"] == 7500
     c = compare(ma, mb)
-    assert c["min_link_distance"]["larger_with_avoidance"]
-    assert ma["ground_truth_min_distance"] > mb["ground_truth_min_distance"]
+    assert c["difference"]["min_link_eta_m"] > 0  # larger with avoidance
+    assert c["difference"]["min_link_eta_m"] == pytest.approx(
+        ma["min_link_eta_m"] - mb["min_link_eta_m"], abs=1e-12)
+    assert ma["true_min_chain_obstacle_distance_m"] > mb["true_min_chain_obstacle_distance_m"]
     # the controller saw the obstacles where pybullet has them
     assert a.obstacle_points.shape == (7500, 3, 3)
 
@@ -64,14 +66,14 @@ def test_metrics_are_json_and_counts_add_up(sim1_runs):
     text = json.dumps(m, allow_nan=False)
     assert "series" in json.loads(text)
     assert m["status_counts"]["link_obstacle"] == m["cycles"]
-    assert len(m["series"]["t"]) == len(m["series"]["position_error"]) == 750  # every 10th cycle
+    assert len(m["series"]["t_s"]) == len(m["series"]["position_error_m"]) == 750  # 10th cycle
 
 
 def test_circle_switches_to_regulation_and_recovers():
     run = run_scenario("sim5", avoidance=True, duration=5.6)
     m = run_metrics(run)
     sw = m["switches"]
-    assert sw and sw[0]["regulating"] and sw[0]["distance"] < 0.6
+    assert sw and sw[0]["regulating"] and sw[0]["distance_m"] < 0.6
     R = run.records
     reg = R["regulating"]
     assert reg.any()
@@ -125,7 +127,7 @@ def test_default_plant_is_the_closed_form_inner_loop_and_equals_pybullet():
         np.testing.assert_allclose(a.records[name], b.records[name], rtol=0, atol=1e-9)
     np.testing.assert_array_equal(a.records["status"], b.records["status"])
     np.testing.assert_allclose(a.truth_min, b.truth_min, atol=1e-9)
-    assert run_metrics(a)["plant"] == "inner_loop"
+    assert run_metrics(a)["options"]["plant"] == "inner_loop"
     k = run_scenario(sc, duration=0.2, plant="kinematic")
     R = k.records
     # the kinematic plant integrates (3.1): the next θ is θ + u dt exactly

@@ -178,12 +178,15 @@ def test_mesh_package_path_scale_and_visual_fallback(tmp_path):
         <mesh filename="package://pkg/meshes/b.stl" scale="2 1 1"/></geometry></visual></link>
       <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
         <axis xyz="0 0 1"/><limit lower="-1" upper="1"/></joint></robot>""")
-    fit = fit_robot(urdf)
+    fit = fit_robot(urdf, max_parts=1)
     a, b = fit.links
     assert (a.source, b.source) == ("collision", "visual")
-    # the smallest of the three axis-aligned circumscribed cylinders (closed form)
-    assert a.cylinders[0].radius == pytest.approx(np.hypot(0.1, 0.15), abs=1e-5)  # along x
-    assert b.cylinders[0].radius == pytest.approx(np.hypot(0.1, 0.1), abs=1e-5)  # along z
+    # of the three axis-aligned circumscribed cylinders, the least capsule volume
+    # π r² (ℓ + 4r/3) (closed form): along z for both (a: 0.0176 m³ against 0.0323 along
+    # y and 0.0347 along x; b, 2× wider in x: 0.0307 against 0.0449)
+    assert a.cylinders[0].radius == pytest.approx(np.hypot(0.05, 0.1), abs=1e-5)
+    assert np.linalg.norm(a.cylinders[0].b - a.cylinders[0].a) == pytest.approx(0.3, abs=1e-5)
+    assert b.cylinders[0].radius == pytest.approx(np.hypot(0.1, 0.1), abs=1e-5)
     assert np.linalg.norm(b.cylinders[0].b - b.cylinders[0].a) == pytest.approx(0.3, abs=1e-5)
 
 
@@ -286,11 +289,11 @@ def test_profile_is_refused_before_writing(tmp_path, hri, monkeypatch):
       <link name="b"/>
       <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
         <axis xyz="0 0 1"/><limit lower="-1" upper="1"/></joint></robot>""")
-    out = tmp_path / "big.yaml"
-    code, _, err = hri("robot", "shapes", big, "-o", out)
+    out = tmp_path / "big.yaml"  # one cylinder: along x, r = 1.5 m
+    code, _, err = hri("robot", "shapes", big, "-o", out, "--max-per-link", "1")
     assert code == 2 and err.count("\n") == 1, err
     assert "big.urdf" in err and "radius" in err and not out.exists()
-    code, _, err = hri("robot", "shapes", big)
+    code, _, err = hri("robot", "shapes", big, "--max-per-link", "1")
     assert code == 0, err
 
 
@@ -308,8 +311,9 @@ def test_bad_urdf_and_missing_mesh_are_one_line_exit_2(tmp_path, hri):
 
 
 def test_flat_geometry_strict_json_and_plot(tmp_path, hri):
-    """A flat plate: one thin cylinder, coverage 1, no volume ratio (null, not
-    Infinity); --plot writes a PNG, the same bytes twice."""
+    """A flat plate (0.1 × 0.2 m): one cylinder along its length, as wide as the plate
+    (the least capsule volume), coverage 1, no volume ratio (null, not Infinity);
+    --plot writes a PNG, the same bytes twice."""
     import json
 
     import trimesh
@@ -320,7 +324,8 @@ def test_flat_geometry_strict_json_and_plot(tmp_path, hri):
     urdf.write_text('<robot name="f"><link name="a"><collision><geometry>'
                     '<mesh filename="plate.stl"/></geometry></collision></link></robot>')
     png = tmp_path / "fit.png"
-    code, out, err = hri("robot", "shapes", urdf, "--json", "--plot", png)
+    code, out, err = hri("robot", "shapes", urdf, "--json", "--plot", png,
+                         "--max-per-link", "1")
     assert code == 0, err
 
     def refuse(name: str) -> None:
@@ -331,10 +336,12 @@ def test_flat_geometry_strict_json_and_plot(tmp_path, hri):
     assert link["coverage"] == 1.0 and link["volume_ratio"] is None
     assert data["chain"] is None
     (seg,) = data["segments"]
-    assert seg["radius"] == pytest.approx(np.hypot(0.05, 0.1), abs=3e-6)
+    assert seg["radius"] == pytest.approx(0.05, abs=3e-6)
+    axis = np.abs(np.subtract(seg["end_offset"], seg["offset"]))
+    assert axis == pytest.approx([0, 0.2, 0], abs=1e-5)  # ends rounded outwards
     first = png.read_bytes()
     assert first.startswith(b"\x89PNG")
-    code, _, err = hri("robot", "shapes", urdf, "--plot", png, "--force")
+    code, _, err = hri("robot", "shapes", urdf, "--plot", png, "--force", "--max-per-link", "1")
     assert code == 0, err
     assert png.read_bytes() == first
     code, _, err = hri("robot", "shapes", urdf, "-o", tmp_path / "p.yaml")
