@@ -1,7 +1,8 @@
 """The command line: start-up per command, the first run after set-up, and the README's
-main job end to end against its replay loops.
+main job and a 60 s log end to end against their replay loops.
 
 Usage: .venv/bin/python benchmarks/bench_cli.py [--smoke] [--repeat N] [--end-to-end-only]
+       [--seconds S]
 
 Start-up: each command line runs ``--repeat`` times (default 5) as a fresh process
 (the console script ``.venv/bin/hri``); the fastest wall time is reported (as
@@ -14,18 +15,26 @@ scripts/setup.sh runs), then the main job (``hri replay fixtures/exp1_closed_loo
 --compare -o DIR``) twice, each a fresh process, with the kernels each compiled
 (numba's compile event, :func:`cli.compiling.compiles_recorded`).
 
-End to end: the main job's wall time (a fresh process, outputs included) against
-its two replay loops (``replay_log`` with and without avoidance) run in-process
-after a first run that loads the kernels, and the loop with and without the
-ground-truth distances; the command again without the figures and without any
-output file but ``metrics.json`` (what the outputs cost), and
-the job in-process (``run_job``) with its figures drawn in the caller or by the
-figure workers. The CPU time of a command
-(user + system) counts its figure workers (children it waits for). Runs are
-interleaved (loops, then each command line, ``--repeat`` times) so that a load
-change on the shared machine moves every row alike. ``--end-to-end-only``: this
-table alone. ``--smoke``: one run each, the first 1.5 s of the log, no per-command
-``--help`` rows, no first runs.
+End to end (the README's main job): ``hri replay fixtures/exp1_closed_loop.mcap
+--compare -o DIR`` (a fresh process, every output) against its two replay loops
+(``replay_log`` with and without avoidance, the command's options) run in-process
+after a first call that loads the compiled kernels, and the loops without the
+ground-truth distances; the command again without the figures and without any file
+but ``metrics.json`` (what the outputs cost). A long log: ``exp3`` recorded in
+closed loop for ``--seconds`` (default 60) into a temporary folder (no RGB, no
+labels, as benchmarks/bench_replay.py records it), then ``hri replay LOG -o DIR``
+(a fresh process, every output) against its loop (``replay_log`` of the log with
+the command's options, in-process, after a first call on the same log that loads
+the kernels). The loop is what the replay must do whatever it writes; the command
+adds start-up, imports, loading the kernels, keeping the clouds and the outputs.
+Each command row also gives the loop's time as the command reports it (its
+``--json`` ``loop_s``: its replay loops, clouds kept). Runs are interleaved (loops,
+then each command line, ``--repeat`` times) so that a load change on the shared
+machine moves every row alike; the fastest of each is kept.
+``--end-to-end-only``: these tables alone. ``--smoke``: one run each, every code
+path once: the first 0.5 s of the fixture, a 0.5 s recording (replayed without
+figures and replay.mcap: the main job writes them), the start-up rows that the
+test reads, the main job's whole command only, no first runs.
 """
 
 from __future__ import annotations
@@ -39,6 +48,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,9 +101,16 @@ def startup(repeat: int, smoke: bool) -> list[tuple[str, tuple[float, float]]]:
     ]
     from cli.main import COMMANDS
 
-    if not smoke:
+    if smoke:  # one command line of each kind
+        cases = [c for c in cases if c[0] in SMOKE_STARTUP]
+    else:
         cases += [(f"hri {name} --help", [HRI, name, "--help"], None) for name in COMMANDS]
     return [(label, fastest(argv, repeat, env)) for label, argv, env in cases]
+
+
+#: The start-up rows of ``--smoke``: the peer, the group, completion and a command.
+SMOKE_STARTUP = ('python -c "import click" (peer)', "hri --version", "TAB: hri re<TAB>",
+                 "hri info fixtures/static_obstacles.mcap")
 
 
 def first_runs(out: Path, smoke: bool) -> list[tuple[str, float, int]]:
@@ -128,45 +145,79 @@ def first_runs(out: Path, smoke: bool) -> list[tuple[str, float, int]]:
 COMMANDS = (("hri replay ... --compare -o DIR (whole command)", ()),
             ("the same, --no-figures", ("--no-figures",)),
             ("the same, --no-figures --no-mcap", ("--no-figures", "--no-mcap")))
+LONG_LOOP = "its replay loop, in-process (peer)"
+LONG_COMMAND = "hri replay LOG -o DIR (whole command)"
 
-#: The in-process job (``run_job``, outputs included), figures drawn in the caller
-#: one at a time (as before issue 16's workers) or by the figure workers.
-JOBS = {False: "run_job in-process, figures drawn in the caller",
-        True: "run_job in-process, figure workers (the command, a core free)"}
+Timing = tuple[float, float, float]  # wall s, CPU s, the command's own loop_s (or NaN)
 
 
-def end_to_end(out: Path, repeat: int, smoke: bool
-               ) -> tuple[dict[str, tuple[float, float]], dict[str, tuple[float, float]]]:
-    """(the loops: (wall s, CPU s) with and without ground truth, the fastest of
-    ``repeat``; each of :data:`COMMANDS`: the same), runs interleaved."""
-    from hri_tools.config import load as load_config
-    from hri_tools.replay.report import ReplayJob, run_job
-    from hri_tools.replay.run import ReplayOptions, replay_log
+def run_command(argv: list[str]) -> Timing:
+    """(wall s, CPU s, loop_s) of one ``hri replay ... --json`` process."""
+    c0, t0 = _child_cpu(), time.perf_counter()
+    r = subprocess.run([*argv, "--json"], capture_output=True, text=True, cwd=ROOT,
+                       timeout=900)
+    dt, dc = time.perf_counter() - t0, _child_cpu() - c0
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)}: exit {r.returncode}\n{r.stderr}")
+    return dt, dc, float(json.loads(r.stdout)["loop_s"])
 
-    end = 1.5 if smoke else None
+
+def in_process(fn: Callable[[], object]) -> Timing:
+    """(wall s, CPU s, NaN) of ``fn()`` in this process."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - t0, time.process_time() - c0, float("nan")
+
+
+def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
+               ) -> tuple[dict[str, Timing], dict[str, Timing], float]:
+    """The main job's rows (the loops with and without ground truth, each of
+    :data:`COMMANDS`; ``smoke``: the first only) and the long log's (its loop, the
+    command), each the fastest of ``repeat`` (by wall time), runs interleaved; and
+    the long log's replayed seconds."""
+    from hri_tools.replay.closed_loop import record_closed_loop
+    from hri_tools.replay.run import ReplayOptions, ReplayRun, replay_log
+
+    end = 0.5 if smoke else None
+    extra = ["--end", "0.5"] if smoke else []
+    # the outputs' code is the main job's: in smoke, once is enough
+    long_extra = ["--no-figures", "--no-mcap"] if smoke else []
+    long_log = out / "exp3_long.mcap"
+    record_closed_loop("exp3", long_log, duration=0.5 if smoke else seconds, rgb=False,
+                       labels=False)
     replay_log(LOG, options=ReplayOptions(end=0.2))  # load the compiled kernels
-    loops: dict[str, list[tuple[float, float]]] = {"truth": [], "no_truth": []}
-    cmds: dict[str, list[tuple[float, float]]] = {label: [] for label, _ in COMMANDS}
-    cmds |= {label: [] for label in JOBS.values()}
-    config = load_config(None)
-    extra = ["--end", "1.5"] if smoke else []
+    replay_log(long_log, options=ReplayOptions(end=0.2))
+    commands = COMMANDS[:1] if smoke else COMMANDS
+    main: dict[str, list[Timing]] = {"truth": [], "no_truth": []}
+    main |= {label: [] for label, _ in commands}
+    long: dict[str, list[Timing]] = {LONG_LOOP: [], LONG_COMMAND: []}
+    replayed = 0.0
     for _ in range(repeat):
         for truth, key in ((True, "truth"), (False, "no_truth")):
-            t0, c0 = time.perf_counter(), time.process_time()
-            for avoidance in (True, False):
-                replay_log(LOG, options=ReplayOptions(avoidance=avoidance, end=end,
+            main[key].append(in_process(lambda truth=truth: [
+                replay_log(LOG, options=ReplayOptions(avoidance=av, end=end,
                                                       ground_truth=truth))
-            loops[key].append((time.perf_counter() - t0, time.process_time() - c0))
-        for workers in (False, True):
-            c0, t0 = _child_cpu() + time.process_time(), time.perf_counter()
-            run_job(ReplayJob(str(LOG), str(out / "job"), config, ReplayOptions(end=end),
-                              "avoidance"), workers=workers)
-            cmds[JOBS[workers]].append((time.perf_counter() - t0,
-                                        _child_cpu() + time.process_time() - c0))
-        for label, args in COMMANDS:
-            cmds[label].append(run_timed([HRI, "replay", str(LOG), "--compare", "-o",
-                                          str(out / "e2e"), "--force", *args, *extra]))
-    return ({k: min(v) for k, v in loops.items()}, {k: min(v) for k, v in cmds.items()})
+                for av in (True, False)]))
+        for label, args in commands:
+            main[label].append(run_command([HRI, "replay", str(LOG), "--compare", "-o",
+                                            str(out / "e2e"), "--force", *args, *extra]))
+        kept: list[ReplayRun] = []  # the run, for its replayed seconds
+        long[LONG_LOOP].append(in_process(lambda kept=kept: kept.append(replay_log(long_log))))
+        replayed = len(kept[0].q) * kept[0].dt
+        long[LONG_COMMAND].append(run_command([HRI, "replay", str(long_log), "-o",
+                                               str(out / "long"), "--force", *long_extra]))
+    return ({k: min(v) for k, v in main.items()}, {k: min(v) for k, v in long.items()},
+            replayed)
+
+
+def _table(title: str, peer_label: str, rows: dict[str, Timing], peer: str) -> None:
+    """Print ``rows`` as a markdown table against the row ``peer``."""
+    pw, pc, _ = rows[peer]
+    print(f"\n| {title} | wall s | × {peer_label} | CPU s | × {peer_label} (CPU) | "
+          "loop_s, as the command reports it |\n| --- | ---: | ---: | ---: | ---: | ---: |")
+    for label, (w, c, loop) in rows.items():
+        own = f"{loop:.2f}" if loop == loop else ""
+        print(f"| {label} | {w:.2f} | {w / pw:.2f} | {c:.2f} | {c / pc:.2f} | {own} |")
 
 
 def main() -> None:
@@ -174,7 +225,9 @@ def main() -> None:
     ap.add_argument("--smoke", action="store_true")
     ap.add_argument("--repeat", type=int, default=5, help="runs per case (fastest kept)")
     ap.add_argument("--end-to-end-only", action="store_true",
-                    help="only the main job against its loops (no start-up, no first runs)")
+                    help="only the end-to-end tables (no start-up, no first runs)")
+    ap.add_argument("--seconds", type=float, default=60.0,
+                    help="the long log's duration (s; --smoke: 0.5)")
     args = ap.parse_args()
     repeat = 1 if args.smoke else max(1, args.repeat)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
@@ -194,19 +247,23 @@ def main() -> None:
                   "| --- | ---: | ---: |")
         for label, s, n in first:
             print(f"| {label} | {s:.2f} | {n} |")
-        loops, cmds = end_to_end(Path(tmp), repeat, args.smoke)
-    (lw, lc), (nw, nc) = loops["truth"], loops["no_truth"]
-    print("\n| main job, end to end | wall s | × its loops | CPU s | × its loops (CPU) |\n"
-          "| --- | ---: | ---: | ---: | ---: |")
-    print(f"| two replay loops, in-process (peer) | {lw:.2f} | 1.00 | {lc:.2f} | 1.00 |")
-    print(f"| two replay loops, no ground truth | {nw:.2f} | {nw / lw:.2f} | {nc:.2f} | "
-          f"{nc / lc:.2f} |")
-    for label, (cw, cc) in cmds.items():
-        print(f"| {label} | {cw:.2f} | {cw / lw:.2f} | {cc:.2f} | {cc / lc:.2f} |")
-    cw, cc = cmds[COMMANDS[0][0]]
+        main_rows, long_rows, replayed = end_to_end(Path(tmp), repeat, args.smoke,
+                                                    args.seconds)
+    peer = "two replay loops, in-process (peer)"
+    rows = {peer: main_rows.pop("truth"),
+            "two replay loops, no ground truth": main_rows.pop("no_truth"), **main_rows}
+    _table("main job, end to end", "its loops", rows, peer)
+    _table(f"a {replayed:g} s log (exp3, closed loop), end to end", "its loop", long_rows,
+           LONG_LOOP)
+    lw, lc, _ = rows[peer]
+    nw, nc, _ = rows["two replay loops, no ground truth"]
+    cw, cc, _ = rows[COMMANDS[0][0]]
+    gw, gc, _ = long_rows[LONG_LOOP]
+    ow, oc, _ = long_rows[LONG_COMMAND]
     print(f"\nground truth costs the loop {lw / nw:.2f}× wall, {lc / nc:.2f}× CPU (goal ≤ 1.2); "
-          f"the whole command is {cw / lw:.2f}× its loops wall, {cc / lc:.2f}× CPU (goal ≤ 1.5); "
-          f"load average {os.getloadavg()[0]:.1f} at the end")
+          f"the main job is {cw / lw:.2f}× its loops wall, {cc / lc:.2f}× CPU (goal ≤ 1.5); "
+          f"the {replayed:g} s log {ow / gw:.2f}× its loop wall, {oc / gc:.2f}× CPU (goal ≤ "
+          f"1.3); load average {os.getloadavg()[0]:.1f} at the end")
 
 
 if __name__ == "__main__":

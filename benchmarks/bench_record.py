@@ -2,7 +2,7 @@
 """Benchmark ``hri record``: simulated seconds per wall-clock second.
 
     .venv/bin/python benchmarks/bench_record.py            # 4 s of exp3 per row
-    .venv/bin/python benchmarks/bench_record.py --smoke    # tiny, for the test suite
+    .venv/bin/python benchmarks/bench_record.py --smoke    # every row once, tiny (tests)
 
 Rows: ``record`` (plant at 500 Hz, Kinect at 30 Hz, logging) at 320x240 and
 640x480, with and without RGB. Peers measured in the same run on the same
@@ -70,11 +70,12 @@ def bench_render(frames: int, resolution: tuple[int, int], rgb: bool) -> tuple[f
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--smoke", action="store_true", help="tiny sizes (< 20 s)")
+    ap.add_argument("--smoke", action="store_true",
+                    help="every row once, tiny: 0.04 s (2 camera frames) per row, 1 peer frame")
     ap.add_argument("--duration", type=float, default=4.0, help="simulated seconds per row")
     args = ap.parse_args(argv)
-    duration = 0.2 if args.smoke else args.duration
-    frames = 3 if args.smoke else 30
+    duration = 0.04 if args.smoke else args.duration
+    frames = 1 if args.smoke else 30
     table = Table(title=f"hri record ({SCENARIO}, {duration:g} s simulated per row)")
     for col in ("resolution", "rgb", "record: sim s / wall s", "record: frames/s",
                 "log MB per sim s", "peer: Kinect.capture frames/s",

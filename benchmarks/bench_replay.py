@@ -5,25 +5,40 @@ Usage: .venv/bin/python benchmarks/bench_replay.py [--smoke] [--seconds S] [--lo
 
 Records (once, into a temporary folder) ``exp3`` in closed loop for S simulated
 seconds (default 60) with the Kinect noise model, then replays it (filtering
-included, one thread) with and without the ground-truth distance queries, each
-``--repeat`` times (default 3; the fastest run is reported, as ``timeit`` does: on
-a shared machine the slower runs measure the other jobs). The peer row is a bare
-``mcap`` iteration over the same file (decompression only, fastest of as many
-runs): the floor for any replay that reads the log. The stage split is the fastest
-run's, without ground truth, and with it for the ground-truth row.
+included, one thread) with the ground-truth distances (compiled, the default),
+without them, and with pybullet's ``getClosestPoints`` as the ground truth (the
+reference path, ``Plant.closest_distances(method="pybullet")``), the three cases
+interleaved, each ``--repeat`` times (default 3; the fastest run is reported, as
+``timeit`` does: on a shared machine the slower runs measure the other jobs). The
+ratio column divides each case's wall time by the no-ground-truth case's (fastest
+by fastest, and median by median), and so does the CPU column (the least process
+time, user + system, of each case: it moves less than the wall time when other jobs
+share the cores). The peer row is a bare ``mcap`` iteration over
+the same file (decompression only, fastest of as many runs): the floor for any
+replay that reads the log. The stage split is the fastest run's, without ground
+truth, and with each ground truth.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import platform
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 from hri_tools.replay.run import ReplayOptions, replay_log
+from hri_tools.sim.plant import Plant
+
+#: (label, ground truth asked for, distance method)
+CASES = (("hri replay + ground-truth distances (20 Hz)", True, "compiled"),
+         ("hri replay, no ground truth", False, "compiled"),
+         ("reference: ground truth by pybullet closest points (20 Hz)", True, "pybullet"))
 
 
 def bare_read(path: Path) -> float:
@@ -38,12 +53,13 @@ def bare_read(path: Path) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--smoke", action="store_true")
+    ap.add_argument("--smoke", action="store_true",
+                    help="every case and table row once, on a 0.5 s log (tests)")
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--log", type=Path, default=None, help="replay this log instead")
     ap.add_argument("--repeat", type=int, default=3, help="runs per case (fastest kept)")
     args = ap.parse_args()
-    seconds = 2.0 if args.smoke else args.seconds
+    seconds = 0.5 if args.smoke else args.seconds
     repeat = 1 if args.smoke else max(1, args.repeat)
     with tempfile.TemporaryDirectory() as tmp:
         log = args.log
@@ -53,41 +69,73 @@ def main() -> None:
             log = Path(tmp) / "exp3.mcap"
             record_closed_loop("exp3", log, duration=seconds, rgb=False, labels=False)
         replay_log(log, options=ReplayOptions(end=0.2))  # load the compiled kernels
-        rows = []
         t_read = min(bare_read(log) for _ in range(repeat))
-        for truth in (True, False):
-            best = None
-            walls = []
-            for _ in range(repeat):
-                t0 = time.perf_counter()
-                run = replay_log(log, options=ReplayOptions(ground_truth=truth))
-                wall = time.perf_counter() - t0
-                walls.append(wall)
-                if best is None or wall < best[0]:
-                    best = (wall, run)
-            assert best is not None
-            rows.append((truth, *best, float(np.median(walls))))
-        sim_s = len(rows[0][2].q) * rows[0][2].dt
+        walls: dict[str, list[float]] = {c[0]: [] for c in CASES}
+        cpus: dict[str, list[float]] = {c[0]: [] for c in CASES}
+        best: dict[str, tuple[float, object]] = {}
+        for _ in range(repeat):  # the cases interleaved: each round sees the same load
+            for label, truth, method in CASES:
+                with distance_method(method):
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    run = replay_log(log, options=ReplayOptions(ground_truth=truth))
+                    wall = time.perf_counter() - t0
+                    cpus[label].append(time.process_time() - c0)
+                walls[label].append(wall)
+                if label not in best or wall < best[label][0]:
+                    best[label] = (wall, run)
+        first = best[CASES[0][0]][1]
+        sim_s = len(first.q) * first.dt  # type: ignore[attr-defined]
+        n_frames = len(first.frames.t)  # type: ignore[attr-defined]
+    plain = CASES[1][0]
     print(f"# replay of a {sim_s:g} s closed-loop exp3 log, 320x240, "
-          f"{len(rows[0][2].frames.t)} frames, 500 Hz control; fastest of {repeat}")
-    print(f"# machine: {platform.machine()}, python {platform.python_version()}")
-    print("| case | wall s | × real time | × real time, median run |")
-    print("| --- | ---: | ---: | ---: |")
-    print(f"| peer: bare mcap iteration over the log | {t_read:.2f} | {sim_s / t_read:.1f} | |")
-    for truth, wall, _, median in rows:
-        label = "hri replay" + (" + ground-truth distances (20 Hz)" if truth else
-                                ", no ground truth")
-        print(f"| {label} | {wall:.2f} | {sim_s / wall:.1f} | {sim_s / median:.1f} |")
+          f"{n_frames} frames, 500 Hz control; fastest of {repeat}, cases interleaved")
+    print(f"# machine: {platform.machine()}, python {platform.python_version()}, "
+          f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())} at the end")
+    print("| case | wall s | × real time | × real time, median run | wall / no ground truth "
+          "(median runs) | CPU s (least) | CPU / no ground truth |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print(f"| peer: bare mcap iteration over the log | {t_read:.2f} | {sim_s / t_read:.1f} | "
+          "| | | |")
+    for label, _, _ in CASES:
+        wall, median = best[label][0], float(np.median(walls[label]))
+        ratio = wall / best[plain][0]
+        ratio_median = median / float(np.median(walls[plain]))
+        cpu = min(cpus[label])
+        print(f"| {label} | {wall:.2f} | {sim_s / wall:.1f} | {sim_s / median:.1f} | "
+              f"{ratio:.2f}× ({ratio_median:.2f}×) | {cpu:.2f} | "
+              f"{cpu / min(cpus[plain]):.2f}× |")
     print()
     print("| stage | wall s, no ground truth | ms per simulated s | ms per simulated s, "
-          "with ground truth |")
-    print("| --- | ---: | ---: | ---: |")
-    plain, truthful = rows[1][2].timing, rows[0][2].timing
-    for k, v in plain.items():
-        print(f"| {k} | {v:.3f} | {v / sim_s * 1e3:.1f} | {truthful[k] / sim_s * 1e3:.1f} |")
-    other = rows[1][1] - sum(plain.values())
-    print(f"| other (loop, records, outputs) | {other:.3f} | {other / sim_s * 1e3:.1f} | "
-          f"{(rows[0][1] - sum(truthful.values())) / sim_s * 1e3:.1f} |")
+          "with ground truth | ms per simulated s, pybullet ground truth |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    timing = {label: best[label][1].timing for label, _, _ in CASES}  # type: ignore[attr-defined]
+    for k, v in timing[plain].items():
+        print(f"| {k} | {v:.3f} | {v / sim_s * 1e3:.1f} | "
+              f"{timing[CASES[0][0]][k] / sim_s * 1e3:.1f} | "
+              f"{timing[CASES[2][0]][k] / sim_s * 1e3:.1f} |")
+    other = {label: best[label][0] - sum(timing[label].values()) for label, _, _ in CASES}
+    print(f"| other (loop, records, outputs) | {other[plain]:.3f} | "
+          f"{other[plain] / sim_s * 1e3:.1f} | {other[CASES[0][0]] / sim_s * 1e3:.1f} | "
+          f"{other[CASES[2][0]] / sim_s * 1e3:.1f} |")
+
+
+@contextlib.contextmanager
+def distance_method(method: str) -> Iterator[None]:
+    """Replays inside use ``Plant.closest_distances(method=method)`` (the replay asks
+    for the default; the reference case swaps it for the benchmark's duration)."""
+    original = Plant.closest_distances
+    if method == "compiled":
+        yield
+        return
+
+    def reference(self: Plant, max_distance: float = 5.0, *, method: str = method):
+        return original(self, max_distance, method=method)
+
+    Plant.closest_distances = reference  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        Plant.closest_distances = original  # type: ignore[method-assign]
 
 
 if __name__ == "__main__":

@@ -14,46 +14,16 @@ numba (a one-shot import hook), so commands that never use it pay nothing.
 from __future__ import annotations
 
 import contextlib
-import importlib.abc
-import importlib.machinery
-import importlib.util
 import sys
 import threading
-from collections.abc import Callable, Iterator, Sequence
-from types import ModuleType
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 from rich.console import Console
 
+from hri_tools.kernel_cache import AfterImport
+
 MESSAGE = "compiling kernels for this machine, first run only"
-
-
-class _AfterImport(importlib.abc.MetaPathFinder):
-    """Run ``callback`` once, right after the top-level module ``name`` is imported."""
-
-    def __init__(self, name: str, callback: Callable[[], None]) -> None:
-        self.name = name
-        self.callback = callback
-
-    def find_spec(self, fullname: str, path: Sequence[str] | None,
-                  target: ModuleType | None = None) -> importlib.machinery.ModuleSpec | None:
-        if fullname != self.name:
-            return None
-        with contextlib.suppress(ValueError):
-            sys.meta_path.remove(self)
-        spec = importlib.util.find_spec(fullname)
-        if spec is None or spec.loader is None:
-            return spec
-        loader = spec.loader
-        run_module = loader.exec_module
-        callback = self.callback
-
-        def exec_module(module: ModuleType) -> None:
-            run_module(module)
-            callback()
-
-        loader.exec_module = exec_module  # type: ignore[method-assign]
-        return spec
 
 
 class _Notice:
@@ -124,11 +94,11 @@ class _Notice:
 def compile_notice(console: Console) -> Iterator[_Notice]:
     """Report numba compilations on ``console`` (stderr) while the block runs."""
     notice = _Notice(console)
-    hook: _AfterImport | None = None
+    hook: AfterImport | None = None
     if "numba" in sys.modules:
         notice.install()
     else:
-        hook = _AfterImport("numba", notice.install)
+        hook = AfterImport("numba", notice.install)
         sys.meta_path.insert(0, hook)
     try:
         yield notice

@@ -4,6 +4,9 @@ The subpackages re-export their public names lazily (PEP 562): ``from hri_tools.
 import load_robot`` imports ``hri_tools.robot.model`` on first use, so that importing a
 package costs nothing until one of its names is used (the CLI starts in a fraction of a
 second; numba, scipy, matplotlib and open3d load only where a command needs them).
+
+Importing the package makes numba's kernel cache safe to share between processes once
+numba loads (:mod:`hri_tools.kernel_cache`: a one-shot import hook, numba not imported).
 """
 
 from __future__ import annotations
@@ -11,6 +14,10 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable
 from typing import Any
+
+from hri_tools.kernel_cache import install_when_numba_loads
+
+install_when_numba_loads()
 
 #: The distribution name on PyPI (the console script stays ``hri``).
 DISTRIBUTION = "hri-tools"

@@ -16,6 +16,10 @@ FORMATS = ("png", "svg", "pdf")
 #: at a column's width and small on disk; SVG and PDF are vector formats.
 PNG_DPI = 200
 
+#: zlib level of the PNG files: 3 encodes in about 60 % of the time of PIL's default 6,
+#: for files about 12 % larger (the same pixels).
+PNG_COMPRESS_LEVEL = 3
+
 #: Per-format metadata that would otherwise carry the date or matplotlib's version.
 _METADATA: dict[str, dict[str, None]] = {
     "png": {"Software": None},
@@ -60,7 +64,9 @@ def save_figure(fig: Any, path: str | Path, *, fmt: str | None = None,
             if tight:
                 fig.tight_layout()
             with atomic_path(path, suffix=f".{fmt}") as tmp:
-                fig.savefig(tmp, dpi=dpi, format=fmt, metadata=_METADATA[fmt])
+                extra = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} \
+                    if fmt == "png" else {}
+                fig.savefig(tmp, dpi=dpi, format=fmt, metadata=_METADATA[fmt], **extra)
     finally:
         if getattr(fig.canvas, "manager", None) is not None:  # a pyplot figure
             import matplotlib.pyplot as plt

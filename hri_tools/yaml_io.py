@@ -1,8 +1,9 @@
 """The one YAML reader (configurations, extrinsics, scenarios, observations).
 
 Safe by construction: the file is read up to :data:`MAX_BYTES`, decoded as
-strict UTF-8, its events scanned (no recursion, constant memory) to refuse
-aliases (``*name``: the "billion laughs" expansion) and nesting deeper than
+strict UTF-8 (:func:`read_text`; ``hri compare`` reads ``metrics.json`` with it
+too), its events scanned (no recursion, constant memory) to refuse aliases
+(``*name``: the "billion laughs" expansion) and nesting deeper than
 :data:`MAX_DEPTH`, and only then composed with PyYAML's safe loader. Every
 failure is one :class:`YamlError` line naming the file and, when known, the line.
 """
@@ -12,11 +13,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from hri_tools.errors import InputError
 
-#: Largest YAML file read (bytes).
+#: Largest input text file read whole (bytes): a YAML file, a ``metrics.json``.
 MAX_BYTES = 16 * 1024 * 1024
 #: Deepest nesting of mappings and sequences.
 MAX_DEPTH = 32
@@ -24,13 +23,15 @@ MAX_DEPTH = 32
 
 class YamlError(InputError):
     """A YAML file cannot be read safely: unreadable, not UTF-8, not YAML, aliases,
-    too deep or too large."""
+    too deep or too large. ``.path`` the file, ``.line`` the line (None: unknown),
+    ``.reason`` the message without the path."""
 
     def __init__(self, message: str, *, path: str | Path, line: int | None = None) -> None:
         where = f" (line {line})" if line is not None else ""
         super().__init__(f"{path}: {message}{where}")
         self.path = str(path)
         self.line = line
+        self.reason = f"{message}{where}"
 
 
 def _line(mark: Any) -> int | None:
@@ -38,7 +39,8 @@ def _line(mark: Any) -> int | None:
 
 
 def read_text(path: str | Path, *, max_bytes: int = MAX_BYTES) -> str:
-    """The file at ``path`` as text: at most ``max_bytes``, strict UTF-8."""
+    """The file at ``path`` as text: at most ``max_bytes`` (bytes), strict UTF-8;
+    else :class:`YamlError` (``.reason``: cannot read, larger than the cap, not UTF-8)."""
     p = Path(path)
     try:
         with open(p, "rb") as fh:
@@ -57,6 +59,8 @@ def read_text(path: str | Path, *, max_bytes: int = MAX_BYTES) -> str:
 
 def loads(text: str, *, source: str | Path, max_depth: int = MAX_DEPTH) -> Any:
     """Parse YAML ``text`` (from ``source``, for messages) safely; see the module doc."""
+    import yaml  # here, not at import: metrics.json's reader uses read_text only
+
     depth = 0
     try:
         for event in yaml.parse(text, Loader=yaml.SafeLoader):

@@ -39,7 +39,7 @@ def _f(v: float | None, fmt: str = ".3f") -> str:
 
 def results_table(out: dict[str, dict[str, Any]]) -> str:
     rows = ["| sim | run | task completed | waypoint times (s) | ‖e_p‖ max (m) | "
-            "min η links (m) (segment, t) | min EE–obstacle (m) | min surface, pybullet (m) "
+            "min η links (m) (segment, t) | min EE–obstacle (m) | min surface, ground truth (m) "
             "| switches | stopped |",
             "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | --- |"]
     for name, res in out.items():

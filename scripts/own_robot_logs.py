@@ -7,7 +7,8 @@ Per robot, into DIR: ``ROBOT.yaml``, the profile that ``hri robot shapes URDF -o
 writes (defaults); ``ROBOT.mcap``, 2 s of the robot held at a random configuration
 (seeded; joints within their limits and ±2 rad) with a sphere of radius 0.08 m held
 3-5 cm from the robot's true geometry near the tool (pybullet's closest points to
-its collision shapes, found as ``tests/robot/test_robot_shape_filter.py`` does), seen
+its collision shapes: :func:`hri_tools.sim.urdf_log.place_sphere`, as
+``tests/robot/test_robot_shape_filter.py`` places its obstacle), seen
 by the Kinect (320 × 240, 15 Hz, exact depth to the mm or ``--noise``) from 1.6 m,
 recorded by :func:`hri_tools.sim.urdf_log.record_urdf_log`. Then:
 
@@ -27,12 +28,19 @@ from pathlib import Path
 import numpy as np
 
 from hri_tools import config as cfg
-from hri_tools.geometry.transforms import homogeneous, invert
+from hri_tools.geometry.transforms import invert
 from hri_tools.robot import load_robot, load_urdf
 from hri_tools.robot.profile import checked_profile_yaml
 from hri_tools.robot.shape_fit import fit_robot
-from hri_tools.sim._bullet import Bullet, quiet
-from hri_tools.sim.urdf_log import CameraSpec, SphereObstacle, record_urdf_log
+from hri_tools.sim.urdf_log import (
+    CameraSpec,
+    SphereObstacle,
+    UrdfLogError,
+    load_bullet_robot,
+    place_sphere,
+    random_configuration,
+    record_urdf_log,
+)
 
 ROBOTS = {"panda": "franka_panda/panda.urdf", "iiwa": "kuka_iiwa/model.urdf",
           "xarm6": "xarm/xarm6_robot.urdf"}
@@ -45,43 +53,20 @@ class ScriptError(Exception):
 
 
 def place_obstacle(urdf: str, model, q: np.ndarray, target_link: str) -> tuple[np.ndarray, float]:
-    """Centre (base frame, m) of a sphere of :data:`RADIUS` moved out from the
-    ``target_link`` origin along rays until pybullet's closest points put it
-    :data:`GAP` from the robot at ``q``, and that gap (m)."""
-    b = Bullet()
+    """Centre (base frame, m) of a sphere of :data:`RADIUS` placed :data:`GAP` from
+    the robot at ``q`` by :func:`hri_tools.sim.urdf_log.place_sphere`, moved out from
+    the ``target_link`` origin, and that gap (m)."""
+    robot = load_bullet_robot(urdf, model, q)
     try:
-        with quiet():
-            body = b.call("loadURDF", urdf, useFixedBase=True)
-        index = {}
-        for i in range(b.call("getNumJoints", body)):
-            info = b.call("getJointInfo", body, i)
-            index[info[1].decode()] = i
-            index[info[12].decode()] = i
-        for n, v in zip(model.joint_names, q, strict=True):
-            b.call("resetJointState", body, index[n], float(v))
-        st = b.call("getLinkState", body, index[target_link], computeForwardKinematics=True)
-        T_wt = homogeneous(np.array(b.p.getMatrixFromQuaternion(st[5])).reshape(3, 3), st[4])
+        T_wt = robot.frame(target_link)
         T_wr = T_wt @ invert(model.link_poses(q)[target_link])
-        col = b.call("createCollisionShape", b.p.GEOM_SPHERE, radius=RADIUS)
-        ob = b.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=col,
-                    basePosition=[5.0, 5.0, 5.0])
-        start = T_wt[:3, 3]
-        for ang in np.linspace(0, 2 * np.pi, 16, endpoint=False):
-            for elev in (0.0, 0.5, -0.5):
-                ray = np.array([np.cos(ang) * np.cos(elev), np.sin(ang) * np.cos(elev),
-                                np.sin(elev)])
-                for dist in np.arange(0.05, 0.6, 0.005):
-                    c = start + dist * ray
-                    b.call("resetBasePositionAndOrientation", ob, c.tolist(), [0, 0, 0, 1])
-                    pts = b.call("getClosestPoints", body, ob, 0.2)
-                    gap = min((p[8] for p in pts), default=np.inf)
-                    if gap >= GAP[0]:
-                        if gap <= GAP[1] and c[2] > RADIUS:
-                            return (invert(T_wr) @ np.append(c, 1.0))[:3], float(gap)
-                        break
+        try:
+            placed = place_sphere(robot, start_w=T_wt[:3, 3], radius=RADIUS, gap=GAP)
+        except UrdfLogError as exc:
+            raise ScriptError(f"{urdf}: {exc}") from None
     finally:
-        b.close()
-    raise ScriptError(f"{urdf}: no place for the obstacle {GAP[0]}-{GAP[1]} m from the robot")
+        robot.close()
+    return (invert(T_wr) @ np.append(placed.centre_w, 1.0))[:3], placed.gap_m
 
 
 def make(name: str, out: Path, *, noise: bool, seed: int, force: bool) -> str:
@@ -101,8 +86,7 @@ def make(name: str, out: Path, *, noise: bool, seed: int, force: bool) -> str:
     tmp.replace(yaml_path)
     c = cfg.load(yaml_path)
     model = load_robot(c.robot)
-    q = np.random.default_rng(seed).uniform(np.maximum(model.lower, -2),
-                                            np.minimum(model.upper, 2))
+    q = random_configuration(model, seed=seed, bound=2.0)
     centre, gap = place_obstacle(urdf, model, q, c.robot.target_link)
     ang = 0.4
     camera = CameraSpec(position=(1.6 * np.cos(ang), 1.6 * np.sin(ang), 0.9),

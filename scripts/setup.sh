@@ -2,7 +2,8 @@
 # One-step set-up on a fresh Debian machine: system packages, a local venv, the project.
 #
 #   bash scripts/setup.sh         the runtime dependencies (what the commands need)
-#   bash scripts/setup.sh --dev   and the dev extras (pytest, ruff, pinocchio, pink, daqp)
+#   bash scripts/setup.sh --dev   and the dev extras (pytest, pytest-xdist, ruff, pinocchio,
+#                                 pink, daqp)
 #
 # Then it warms the numba kernel cache (python -m cli.warmup), so that the first
 # command compiles nothing. Idempotent: a second run installs and compiles nothing
@@ -71,6 +72,12 @@ if [ "$have" != "$want" ] || { [ "$extras" = "dev" ] && [ "$have_extras" != "dev
     "${pip[@]}" install -e ".${extras:+[$extras]}"
     echo "$want ${extras}" > "$stamp"
 fi
+
+# Bytecode of the project's own modules (pip compiles the dependencies'): every command
+# then reads it instead of compiling ~130 modules from source, 0.2-0.4 s a process, even
+# where PYTHONDONTWRITEBYTECODE keeps Python from writing it. Quiet, and only files
+# whose bytecode is stale are compiled again.
+.venv/bin/python -m compileall -q -j 0 hri_tools cli >/dev/null
 
 # The kernel cache stamp. numba keys a cached kernel on its source file's mtime and
 # size, so the stamp holds those (not the contents: a checkout that rewrites a file

@@ -41,7 +41,7 @@ def turn_angle(beta: float, fdot_norm: float, fdot_max: float, c: float) -> floa
 
 
 @njit(cache=True)
-def frame_rate(f: np.ndarray, t: float, dt: float, cloud_t: float, f_prev: np.ndarray,
+def frame_rate(f: np.ndarray, dt: float, cloud_t: float, f_prev: np.ndarray,
                rates: np.ndarray, stamp: np.ndarray, first: np.ndarray,
                out: np.ndarray) -> None:
     """ḟ_r = df_r/dt of Algorithm I with the obstacle cloud held between camera
@@ -55,18 +55,18 @@ def frame_rate(f: np.ndarray, t: float, dt: float, cloud_t: float, f_prev: np.nd
       ḟ_EE dt, over the interval between the two frames' stamps; held until the
       next frame.
 
-    ``f``: f_r (3.50) now (3, m/s, base frame); ``t``: this cycle's time (s; not
-    used: the caller, ``fused.act``, passes it); ``dt``: the cycle's period (s);
+    ``f``: f_r (3.50) now (3, m/s, base frame); ``dt``: the cycle's period (s);
     ``cloud_t``: the stamp of the cloud this cycle sees (s; a new value is a new
-    frame; a cloud that changes every cycle, ``cloud_t = t``, makes this the plain
-    backward difference up to rounding, relative 1e-11: the step less ḟ_EE dt,
-    over the interval, is not computed as the step over dt). State, updated:
+    frame; a cloud that changes every cycle, stamped at the cycle's time, makes this
+    the plain backward difference up to rounding, relative 1e-11: the step less
+    ḟ_EE dt, over the interval, is not computed as the step over dt). State, updated:
     ``f_prev`` (3) the previous f_r, ``rates`` (2, 3) [ḟ_EE; ḟ_obs], ``stamp`` (1)
     the previous cloud's stamp, ``first`` = [no previous f_r, no previous cloud].
     The first cycle gives ḟ_r = 0; the first frame, and the first after NaN
     stamps (no cloud yet), ḟ_obs = 0. Stamps are checked by the caller
     (:meth:`Controller.check_cloud_t`: NaN only before the first frame, otherwise
-    finite, ≤ t, non-decreasing), so a new frame's interval is > 0 here.
+    finite, ≤ the cycle's time, non-decreasing), so a new frame's interval is > 0
+    here.
 
     Why: the cloud steps once per frame, so the plain difference is ≈ ḟ_EE between
     frames and (frame step)/dt at one cycle of each frame, kicks far above

@@ -245,7 +245,7 @@ def act(row: np.ndarray, c: CycleConstants, s: CycleState, p_d: np.ndarray,
     use_ee = (terms & T_EE_REPULSION) != 0
     for r in range(3):
         f_r[r] = f_r_raw[r] if use_ee else 0.0
-    frame_rate(f_r, t, dt, cloud_t, s.f_prev, s.rates, s.stamp, s.first[:2], fdot_r)
+    frame_rate(f_r, dt, cloud_t, s.f_prev, s.rates, s.stamp, s.first[:2], fdot_r)
     f_r_mod = row[off[F_F_R_MOD]:off[F_F_R_MOD] + 3]
     f_r_mod[:] = f_r
     row[off[F_BETA]] = math.nan

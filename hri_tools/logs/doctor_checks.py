@@ -122,7 +122,8 @@ def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tole
     on both sides."""
     js = [t for t in by_topic.values() if t.type == sch.JOINT_STATE]
     urdf: list[str] = []
-    robot = "the DIA10 stand-in" if model is None else \
+    stand_in = model is None  # no --config: the bundled stand-in is loaded below
+    robot = "the DIA10 stand-in" if stand_in else \
         f"the robot of {Path(model.config.urdf).name}" if model.config.urdf else "the robot"
     if js and model is not None:
         urdf = list(model.joint_names)
@@ -146,7 +147,7 @@ def _joint_checks(report: DoctorReport, by_topic: dict[str, TopicFindings], tole
         if urdf and list(names) != urdf:
             report.add(f"joint names {name}", WARNED, f"{len(names)} joints, consistent, but "
                        f"not the {len(urdf)} joints of {robot} in URDF order"
-                       + (" (give its --config)" if robot == "the DIA10 stand-in" else ""))
+                       + (" (give its --config)" if stand_in else ""))
         else:
             report.add(f"joint names {name}", PASSED, f"{len(names)} joints, same in every "
                        "message")

@@ -1,7 +1,8 @@
 """ROS 2 message definitions (``ros2msg`` schema texts) of every type a log holds.
 
 The texts are the ones rosbag2 writes (dependencies appended after ``=`` * 80
-separators, ``MSG: pkg/Type`` headers), generated with ``rosbags.typesys``
+separators, ``MSG: pkg/Type`` headers; each type's own fields here, followed by its
+dependency blocks, each block written once), generated with ``rosbags.typesys``
 (``generate_msgdef``) and kept here as text so that writing a log does not
 import rosbags (start-up time); ``tests/logs/test_logs_schemas.py`` checks that
 each equals what the ROS 2 Humble and Jazzy typestores generate. Plus the
@@ -13,6 +14,34 @@ from __future__ import annotations
 
 SEP = "=" * 80
 
+
+def _dep(name: str, fields: str) -> str:
+    """One dependency block of a ros2msg text: the separator, ``MSG: name``, its fields."""
+    return f"{SEP}\nMSG: {name}\n{fields}"
+
+
+#: The dependency blocks of every type with a ``std_msgs/Header``: the Header, then
+#: the ``builtin_interfaces/Time`` of its stamp (rosbag2's order: depth first).
+_HEADER_DEPS = (_dep("std_msgs/Header", "builtin_interfaces/Time stamp\nstring frame_id\n")
+                + _dep("builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n"))
+_POINT_DEP = _dep("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n")
+_QUATERNION_DEP = _dep("geometry_msgs/Quaternion", "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n")
+#: A ``geometry_msgs/Pose``, then its Point and Quaternion.
+_POSE_DEPS = (_dep("geometry_msgs/Pose",
+                   "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n")
+              + _POINT_DEP + _QUATERNION_DEP)
+_TRANSFORM_STAMPED_DEP = _dep("geometry_msgs/TransformStamped", "std_msgs/Header header\n"
+                              "string child_frame_id\ngeometry_msgs/Transform transform\n")
+_TRANSFORM_DEP = _dep("geometry_msgs/Transform", "geometry_msgs/Vector3 translation\n"
+                      "geometry_msgs/Quaternion rotation\n")
+_VECTOR3_DEP = _dep("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n")
+_ROI_DEP = _dep("sensor_msgs/RegionOfInterest", "uint32 x_offset\nuint32 y_offset\n"
+                "uint32 height\nuint32 width\nbool do_rectify\n")
+_POINT_FIELD_DEP = _dep("sensor_msgs/PointField", "uint8 INT8=1\nuint8 UINT8=2\nuint8 INT16=3\n"
+                        "uint8 UINT16=4\nuint8 INT32=5\nuint8 UINT32=6\nuint8 FLOAT32=7\n"
+                        "uint8 FLOAT64=8\nstring name\nuint32 offset\nuint8 datatype\n"
+                        "uint32 count\n")
+
 IMAGE = "sensor_msgs/msg/Image"
 
 _IMAGE_TEXT = """\
@@ -23,15 +52,7 @@ string encoding
 uint8 is_bigendian
 uint32 step
 uint8[] data
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-"""
+""" + _HEADER_DEPS
 
 CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
 
@@ -47,22 +68,7 @@ float64[12] p
 uint32 binning_x
 uint32 binning_y
 sensor_msgs/RegionOfInterest roi
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: sensor_msgs/RegionOfInterest
-uint32 x_offset
-uint32 y_offset
-uint32 height
-uint32 width
-bool do_rectify
-"""
+""" + _HEADER_DEPS + _ROI_DEP
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 
@@ -72,109 +78,27 @@ string[] name
 float64[] position
 float64[] velocity
 float64[] effort
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-"""
+""" + _HEADER_DEPS
 
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 
 _TF_MESSAGE_TEXT = """\
 geometry_msgs/TransformStamped[] transforms
-================================================================================
-MSG: geometry_msgs/TransformStamped
-std_msgs/Header header
-string child_frame_id
-geometry_msgs/Transform transform
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Transform
-geometry_msgs/Vector3 translation
-geometry_msgs/Quaternion rotation
-================================================================================
-MSG: geometry_msgs/Vector3
-float64 x
-float64 y
-float64 z
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x
-float64 y
-float64 z
-float64 w
-"""
+""" + _TRANSFORM_STAMPED_DEP + _HEADER_DEPS + _TRANSFORM_DEP + _VECTOR3_DEP + _QUATERNION_DEP
 
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 
 _POSE_STAMPED_TEXT = """\
 std_msgs/Header header
 geometry_msgs/Pose pose
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Pose
-geometry_msgs/Point position
-geometry_msgs/Quaternion orientation
-================================================================================
-MSG: geometry_msgs/Point
-float64 x
-float64 y
-float64 z
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x
-float64 y
-float64 z
-float64 w
-"""
+""" + _HEADER_DEPS + _POSE_DEPS
 
 POSE_ARRAY = "geometry_msgs/msg/PoseArray"
 
 _POSE_ARRAY_TEXT = """\
 std_msgs/Header header
 geometry_msgs/Pose[] poses
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Pose
-geometry_msgs/Point position
-geometry_msgs/Quaternion orientation
-================================================================================
-MSG: geometry_msgs/Point
-float64 x
-float64 y
-float64 z
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x
-float64 y
-float64 z
-float64 w
-"""
+""" + _HEADER_DEPS + _POSE_DEPS
 
 POINT_CLOUD2 = "sensor_msgs/msg/PointCloud2"
 
@@ -188,29 +112,7 @@ uint32 point_step
 uint32 row_step
 uint8[] data
 bool is_dense
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: sensor_msgs/PointField
-uint8 INT8=1
-uint8 UINT8=2
-uint8 INT16=3
-uint8 UINT16=4
-uint8 INT32=5
-uint8 UINT32=6
-uint8 FLOAT32=7
-uint8 FLOAT64=8
-string name
-uint32 offset
-uint8 datatype
-uint32 count
-"""
+""" + _HEADER_DEPS + _POINT_FIELD_DEP
 TARGET_OBSERVATION = "hri_msgs/msg/TargetObservation"
 
 _TARGET_OBSERVATION_TEXT = """\
@@ -227,20 +129,7 @@ float64 v
 float64 area
 bool has_position
 geometry_msgs/Point position
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Point
-float64 x
-float64 y
-float64 z
-"""
+""" + _HEADER_DEPS + _POINT_DEP
 
 STRING = "std_msgs/msg/String"
 
@@ -295,15 +184,7 @@ string[] joint_names
 float64[] qdot_cmd
 string[] segment_names
 float64[] clearance_m
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-"""
+""" + _HEADER_DEPS
 
 #: ros2msg schema text of each message type, by type name.
 SCHEMAS: dict[str, str] = {

@@ -60,6 +60,25 @@ class SeriesWrites:
                 self._sequence[channel_id] = seq
                 add(channel_id, logs[k], logs[k], [rows[k].data], size, seq)
 
+    def write_encoded_many(self, series: Sequence[EncodedSeries], which: Sequence[int],
+                           index: Sequence[int]) -> None:
+        """Write message ``index[j]`` of ``series[which[j]]`` for each j in turn (several
+        series merged in log-time order, :meth:`write_encoded` without its per-call cost);
+        a channel is registered at its first message, as :meth:`write_encoded` does."""
+        with self._writing():
+            channels = [-1] * len(series)
+            sizes = [int(s.rows.shape[1]) for s in series]
+            seq = self._sequence
+            add = self._mcap.add_message
+            for i, k in zip(which, index, strict=True):
+                c = channels[i]
+                sr = series[i]
+                if c < 0:
+                    c = channels[i] = self._channel(sr.topic, sr.type_name)
+                seq[c] += 1
+                t = sr.log_times_ns[k]
+                add(c, t, t, [sr.rows[k].data], sizes[i], seq[c])
+
     def write_string(self, topic: str, stamp_ns: int, text: str, *, latched: bool = False,
                      log_time_ns: int | None = None) -> None:
         """A ``std_msgs/msg/String`` (``stamp_ns``: its log time, the type has no header);

@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hri_tools import yaml_io
 from hri_tools.errors import InputError
 from hri_tools.replay.metrics_common import HEADLINE, r12
 from hri_tools.replay.metrics_schema import NOT_STRICT, non_finite, token, validate
@@ -90,10 +91,12 @@ class RunComparison:
         return asdict(self)
 
 
-def load_metrics(folder: str | Path) -> dict[str, Any]:
-    """The ``metrics.json`` of an output folder, parsed as strict JSON (a ``NaN``,
-    ``Infinity`` or ``-Infinity`` token is an error naming its field) and a metrics
-    document (``document: "metrics"``); not yet validated against the schema."""
+def load_metrics(folder: str | Path, *, max_bytes: int = yaml_io.MAX_BYTES) -> dict[str, Any]:
+    """The ``metrics.json`` of an output folder, read as strict UTF-8 up to
+    ``max_bytes`` (bytes; :func:`hri_tools.yaml_io.read_text`, the YAML files' cap),
+    parsed as strict JSON (a ``NaN``, ``Infinity`` or ``-Infinity`` token is an error
+    naming its field) and a metrics document (``document: "metrics"``); not yet
+    validated against the schema."""
     folder = Path(folder)
     if not folder.is_dir():
         raise CompareError(folder, "no such folder (an output folder of hri replay or "
@@ -103,8 +106,12 @@ def load_metrics(folder: str | Path) -> dict[str, Any]:
         raise CompareError(folder, f"no {METRICS}: not an output folder of hri replay or "
                                    "hri simulate")
     try:
-        doc = json.loads(path.read_text())  # NaN / Infinity tokens give floats: refused below
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        text = yaml_io.read_text(path, max_bytes=max_bytes)
+    except yaml_io.YamlError as exc:
+        raise CompareError(path, exc.reason) from None
+    try:
+        doc = json.loads(text)  # NaN / Infinity tokens give floats: refused below
+    except json.JSONDecodeError as exc:
         raise CompareError(path, f"not JSON: {exc}") from None
     bad = non_finite(doc)
     if bad is not None:
@@ -213,13 +220,30 @@ def _series(run: dict[str, Any], key: str) -> tuple[Any, Any]:
     return (t, y) if len(t) == len(y) else (t[:0], y[:0])
 
 
+#: The longest folder name the figure's title shows whole (9 pt text, 7 in wide).
+TITLE_CHARS = 90
+
+
+def _shown(folder: str, limit: int = TITLE_CHARS) -> str:
+    """``folder`` as the figure's title names it: whole if at most ``limit`` characters,
+    else ``…/`` and as many of its last components as fit (at least the last)."""
+    if len(folder) <= limit:
+        return folder
+    parts = Path(folder).parts
+    k = len(parts) - 1
+    while k > 1 and len(str(Path(*parts[k - 1:]))) + 2 <= limit:
+        k -= 1
+    return "…/" + str(Path(*parts[k:]))
+
+
+
 def plot_differences(result: RunComparison, a: dict[str, Any], b: dict[str, Any],
                      out_dir: str | Path, *, fmt: str = "png") -> Path:
-    """``differences.<fmt>`` in ``out_dir``, a row per pair: the runs' distance
-    curves (m over s, from their series: link clearance, true robot- and
-    chain-obstacle distances); their difference B − A over time (mm; when both
-    runs sampled the same instants); and B − A of each headline length (mm, a bar
-    each)."""
+    """``differences.<fmt>`` in ``out_dir``, a row per pair: B − A of each
+    headline length (mm, a bar each); the runs' distance curves (m over s, from
+    their series: link clearance, true robot- and chain-obstacle distances); and
+    their difference B − A over time (mm; when both runs sampled the same
+    instants). Fixed margins (:class:`figure_style.Margins`), no layout engine."""
     import numpy as np
 
     from hri_tools.replay import figure_style as fs
@@ -227,12 +251,18 @@ def plot_differences(result: RunComparison, a: dict[str, Any], b: dict[str, Any]
     lengths = [k for k, (u, _) in HEADLINE.items() if u == "m"]
     with fs.style():
         n = len(result.pairs)
-        fig, axes = fs.figure(n, 3, height=2.4 * n, sharex=False)
+        # every row has its x labels and titles: room for both between rows
+        # the headline lengths first, their names (a fixed set, the longest 1.47 in at
+        # 6 pt) in the left margin; every row has its x labels and titles
+        fig, axes = fs.figure(n, 3, height=2.4 * n + 0.15, sharex=False,
+                              margins=fs.Margins(top=0.65, left=1.7, hspace=0.62,
+                                                 wspace=0.62),
+                              gridspec_kw={"width_ratios": (0.7, 1.0, 1.0)})
         styles = fs.run_styles(["A", "B"])
-        fig.suptitle(f"A = {result.dir_a}, B = {result.dir_b}")
+        fs.suptitle(fig, f"A = {_shown(result.dir_a)}\nB = {_shown(result.dir_b)}")
         for row, pair in enumerate(result.pairs):
             ra, rb = a["runs"][pair.run_a], b["runs"][pair.run_b]
-            ax, dx, bx = axes[row]
+            bx, ax, dx = axes[row]
             drawn = diffed = False
             for k, (key, label) in enumerate(CURVES.items()):
                 ls = fs.LINESTYLES[k % len(fs.LINESTYLES)]

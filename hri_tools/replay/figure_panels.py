@@ -28,6 +28,7 @@ Array = NDArray[np.float64]
 
 T_LABEL = "t (s)"
 NO_CYCLES = "no control cycle in this time range"
+JOINT_LEGEND_COLUMNS = 5
 
 
 @dataclass(frozen=True)
@@ -107,21 +108,21 @@ def ee_position_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
     reference p_d."""
     styles = _styles(runs)
     with fs.style():
-        fig, axes = fs.figure(3, 1, height=5.2)
+        fig, axes = fs.figure(3, 1, height=5.2, margins=fs.Margins(top=0.34, hspace=0.14))
         axes = axes[:, 0]
+        fs.suptitle(fig, f"{title}End-effector position p and reference p_d (base frame)")
         if not any(r.cycles for r in runs):
             return _empty(fig, axes, NO_CYCLES, "position (m)")
         for i, ax in enumerate(axes):
             _shade_all(ax, runs, styles, label=i == 0)
             for r, rs in zip(runs, styles, strict=True):
-                ax.plot(r.t, r.records["p"][:, i], color=rs.color, ls=rs.ls,
+                fs.plot(ax, r.t, r.records["p"][:, i], color=rs.color, ls=rs.ls,
                         label=f"p ({rs.label})")
-            ax.plot(runs[0].t, runs[0].records["p_d"][:, i], color="k", lw=0.7,
+            fs.plot(ax, runs[0].t, runs[0].records["p_d"][:, i], color="k", lw=0.7,
                     ls=(0, (1, 1.5)), label="reference p_d")
             ax.set_ylabel(f"{'xyz'[i]} (m)")
         axes[-1].set_xlabel(T_LABEL)
         fs.legend(axes[0], ncol=3, loc="best")
-        fig.suptitle(f"{title}End-effector position p and reference p_d (base frame)")
     return fig
 
 
@@ -130,8 +131,9 @@ def errors_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
     (mrad or rad) per run; a position task says it has no orientation error."""
     styles = _styles(runs)
     with fs.style():
-        fig, axes = fs.figure(2, 1, height=4.0)
+        fig, axes = fs.figure(2, 1, height=4.0, margins=fs.Margins())
         axes = axes[:, 0]
+        fs.suptitle(fig, f"{title}Tracking errors")
         if not any(r.cycles for r in runs):
             return _empty(fig, axes, NO_CYCLES, "error (m)")
         theta = [fs.rotation_angle(r.records["e_o"]) for r in runs]
@@ -140,10 +142,10 @@ def errors_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
         for k, ax in enumerate(axes):
             _shade_all(ax, runs, styles, label=k == 0)
         for r, rs, th in zip(runs, styles, theta, strict=True):
-            axes[0].plot(r.t, np.linalg.norm(r.records["e_p"], axis=1) * 1e3, color=rs.color,
-                         ls=rs.ls, label=rs.label)
+            fs.plot(axes[0], r.t, np.linalg.norm(r.records["e_p"], axis=1) * 1e3,
+                    color=rs.color, ls=rs.ls, label=rs.label)
             if pose:
-                axes[1].plot(r.t, th * scale, color=rs.color, ls=rs.ls, label=rs.label)
+                fs.plot(axes[1], r.t, th * scale, color=rs.color, ls=rs.ls, label=rs.label)
         axes[0].set_ylabel("‖e_p‖ (mm)")
         axes[0].set_title("Position error", loc="left")
         axes[1].set_ylabel(f"θ ({unit})")
@@ -153,7 +155,6 @@ def errors_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
             fs.no_data(axes[1], "position task: no orientation error", keep_x=True)
         axes[1].set_xlabel(T_LABEL)
         fs.legend(axes[0], ncol=2, loc="best")
-        fig.suptitle(f"{title}Tracking errors")
     return fig
 
 
@@ -181,29 +182,32 @@ def distances_figure(runs: Sequence[FigureRun], title: str = "", *,
     seen = fs.has_data(*(r.records["d_ee"] for r in runs), *(r.clearance() for r in runs))
     with fs.style():
         if not truth and not seen:
-            fig, axes = fs.figure(1, 1, height=2.4)
+            fig, axes = fs.figure(1, 1, height=2.4, margins=fs.Margins(top=0.34))
+            fs.suptitle(fig, f"{title}Distances to obstacles")
             msg = runs[0].no_obstacle if any(r.cycles for r in runs) else NO_CYCLES
             return _empty(fig, axes[:, 0], msg, "distance (m)")
         panels = (["truth"] if truth else []) + ["ee", "links"] + (
             ["diff"] if len(runs) >= 2 else [])
-        fig, axes = fs.figure(len(panels), 1, height=1.7 * len(panels) + 0.5)
+        fig, axes = fs.figure(len(panels), 1, height=1.7 * len(panels) + 0.5,
+                              margins=fs.Margins())
+        fs.suptitle(fig, f"{title}Distances to obstacles")
         ax_of = dict(zip(panels, axes[:, 0], strict=True))
         for k, ax in enumerate(ax_of.values()):
             _shade_all(ax, runs, styles, label=k == 0)
         for r, rs in zip(runs, styles, strict=True):
             if truth and r.truth_t.size:
-                ax_of["truth"].plot(r.truth_t, fs.finite(r.truth_min), color=rs.color,
-                                    ls=rs.ls, label=rs.label)
-            ax_of["ee"].plot(r.t, fs.finite(r.records["d_ee"]), color=rs.color, ls=rs.ls,
-                             label=rs.label)
-            ax_of["links"].plot(r.t, fs.finite(r.clearance()), color=rs.color, ls=rs.ls,
-                                label=rs.label)
+                fs.plot(ax_of["truth"], r.truth_t, fs.finite(r.truth_min), color=rs.color,
+                        ls=rs.ls, label=rs.label)
+            fs.plot(ax_of["ee"], r.t, fs.finite(r.records["d_ee"]), color=rs.color,
+                    ls=rs.ls, label=rs.label)
+            fs.plot(ax_of["links"], r.t, fs.finite(r.clearance()), color=rs.color,
+                    ls=rs.ls, label=rs.label)
         r0 = runs[0]
         if truth:
             fs.contact(ax_of["truth"])
             ax_of["truth"].set_ylabel("true distance (m)")
-            ax_of["truth"].set_title(f"Ground truth: {r0.truth_what} (pybullet closest "
-                                     "points)", loc="left")
+            ax_of["truth"].set_title(f"Ground truth: {r0.truth_what} (the collision "
+                                     "shapes' exact distance)", loc="left")
         fs.threshold(ax_of["ee"], r0.rho, f"ρ = {r0.rho:g} m (EE field, task switch)")
         fs.contact(ax_of["ee"])
         ax_of["ee"].set_ylabel("d_EE (m)")
@@ -224,7 +228,7 @@ def distances_figure(runs: Sequence[FigureRun], title: str = "", *,
             ax = ax_of["diff"]
             for r, rs in zip(runs[1:], styles[1:], strict=True):
                 t, d, what = difference(runs[0], r)
-                ax.plot(t, d * 1e3, color="k" if len(runs) == 2 else rs.color,
+                fs.plot(ax, t, d * 1e3, color="k" if len(runs) == 2 else rs.color,
                         ls="-" if len(runs) == 2 else rs.ls, lw=1.0,
                         label=f"{runs[0].label} − {r.label}")
             ax.axhline(0.0, color=fs.THRESHOLD_COLOUR, lw=0.6)
@@ -232,7 +236,6 @@ def distances_figure(runs: Sequence[FigureRun], title: str = "", *,
             ax.set_title(f"Difference of the distances ({what})", loc="left")
             fs.legend(ax, loc="best")
         axes[-1, 0].set_xlabel(T_LABEL)
-        fig.suptitle(f"{title}Distances to obstacles")
     return fig
 
 
@@ -242,15 +245,16 @@ def cartesian_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
     pose = any(np.any(r.records["v_o"] != 0) for r in runs if r.cycles)
     rows = 3 if pose else 2
     with fs.style():
-        fig, axes = fs.figure(rows, 1, height=1.6 * rows + 0.5)
+        fig, axes = fs.figure(rows, 1, height=1.6 * rows + 0.5, margins=fs.Margins())
         axes = axes[:, 0]
+        fs.suptitle(fig, f"{title}Cartesian control")
         if not any(r.cycles for r in runs):
             return _empty(fig, axes, NO_CYCLES, "velocity (m/s)")
         for k, ax in enumerate(axes):
             _shade_all(ax, runs, styles, label=k == 0)
         for r, rs in zip(runs, styles, strict=True):
             for ax, key in zip(axes, ("v_p", "f_r", "v_o"), strict=False):
-                ax.plot(r.t, np.linalg.norm(r.records[key], axis=1), color=rs.color,
+                fs.plot(ax, r.t, np.linalg.norm(r.records[key], axis=1), color=rs.color,
                         ls=rs.ls, label=rs.label)
         fs.threshold(axes[1], runs[0].v_max, f"v_max = {runs[0].v_max:g} m/s")
         axes[0].set_ylabel("‖v_p‖ (m/s)")
@@ -263,7 +267,6 @@ def cartesian_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
         for ax in axes:
             fs.legend(ax, ncol=3, loc="best")
         axes[-1].set_xlabel(T_LABEL)
-        fig.suptitle(f"{title}Cartesian control")
     return fig
 
 
@@ -275,8 +278,10 @@ def joints_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
     styles = _styles(runs)
     colours = mpl.colormaps["tab10"].colors
     with fs.style():
-        fig, axes = fs.figure(len(runs), 1, height=1.9 * len(runs) + 0.8, sharey=True)
+        fig, axes = fs.figure(len(runs), 1, height=1.9 * len(runs) + 0.8, sharey=True,
+                              margins=fs.Margins())
         axes = axes[:, 0]
+        fs.suptitle(fig, f"{title}Joint control u (3.28)")
         if not any(r.cycles for r in runs):
             return _empty(fig, axes, NO_CYCLES, "u (rad/s)")
         for ax, r, rs in zip(axes, runs, styles, strict=True):
@@ -284,11 +289,13 @@ def joints_figure(runs: Sequence[FigureRun], title: str = "") -> Figure:
             u = r.records["u"]
             for j in range(u.shape[1]):
                 name = r.joint_names[j] if j < len(r.joint_names) else f"joint {j + 1}"
-                ax.plot(r.t, u[:, j], color=colours[j % len(colours)], lw=0.9, label=name)
+                fs.plot(ax, r.t, u[:, j], color=colours[j % len(colours)], lw=0.9,
+                        label=name)
             ax.set_ylabel("u (rad/s)")
             ax.set_title(f"Joint velocities u, {r.label}", loc="left")
         handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncol=5, fontsize=6)
+        rows = fs.legend_rows(len(labels), JOINT_LEGEND_COLUMNS)  # room for it below the axes
+        fs.place(fig, fs.Margins(bottom=fs.Margins().bottom + 0.13 * rows + 0.12))
+        fig.legend(handles, labels, loc="lower center", ncol=JOINT_LEGEND_COLUMNS, fontsize=6)
         axes[-1].set_xlabel(T_LABEL)
-        fig.suptitle(f"{title}Joint control u (3.28)")
     return fig

@@ -2,10 +2,14 @@
 sizes for a paper, a colour and a line style per run, threshold lines, shaded
 regulation intervals, the "no data" notice and the writer (PNG / SVG / PDF).
 
-Figures are 7 in wide (a two-column page) with 8 pt text, drawn with
-matplotlib's constrained layout; each run keeps its colour and line style in
+Figures are 7 in wide (a two-column page) with 8 pt text, on fixed margins in
+inches (:class:`Margins`: room for the tick labels, axis labels, titles and a
+figure legend, chosen per figure; no layout engine measures the text at save,
+which cost as much as drawing); each run keeps its colour and line style in
 every figure (the colour-blind safe Okabe-Ito palette, and a line style so that
-a greyscale print still tells the runs apart)."""
+a greyscale print still tells the runs apart). A curve with more samples than
+the axes has pixel columns is drawn from each column's first, lowest, highest and
+last sample (:func:`decimate`: the same pixels, extremes included)."""
 
 from __future__ import annotations
 
@@ -36,7 +40,12 @@ RC: dict[str, Any] = {
     "legend.framealpha": 0.85, "legend.edgecolor": "none",
     "axes.spines.top": False, "axes.spines.right": False,
     "savefig.dpi": PNG_DPI, "figure.dpi": 100,
+    # titles at the axes' top (no tick labels there): not placed by measuring the axes
+    "axes.titley": 1.0,
 }
+
+#: The top margin (in) above the suptitle.
+SUPTITLE_PAD = 0.06
 
 #: Okabe-Ito colours, one per run in order.
 PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9")
@@ -80,17 +89,139 @@ def style() -> Iterator[None]:
         yield
 
 
+class Margins(NamedTuple):
+    """A figure's fixed margins (in): above the first row (``top``: the suptitle and
+    the first row's titles), below the last (``bottom``: x tick labels and label, a
+    figure legend), left of the first column (``left``: y tick labels and label),
+    right of the last (``right``), and between rows (``hspace``: a row's titles and
+    the x tick labels above them) and columns (``wspace``)."""
+
+    top: float = 0.5
+    bottom: float = 0.42
+    left: float = 0.64
+    right: float = 0.16
+    hspace: float = 0.32
+    wspace: float = 0.75
+
+
 def figure(rows: int = 1, cols: int = 1, *, height: float, sharex: bool = True,
-           width: float = WIDTH, squeeze: bool = False, **kw: Any) -> tuple[Figure, Any]:
-    """A figure of ``rows`` × ``cols`` axes, ``width`` × ``height`` inches, with
-    constrained layout (no second draw to measure it, as tight layout does).
+           width: float = WIDTH, squeeze: bool = False, margins: Margins | None = None,
+           **kw: Any) -> tuple[Figure, Any]:
+    """A figure of ``rows`` × ``cols`` axes, ``width`` × ``height`` inches, on fixed
+    ``margins`` (in; :func:`place`); None: matplotlib's constrained layout, which
+    measures every text at save (for a figure whose labels are not known in advance).
 
     The figure is not registered with pyplot: nothing global holds it, it is freed
     with its last reference, and builders can run in several threads."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), layout="constrained")
-    return fig, fig.subplots(rows, cols, sharex=sharex, squeeze=squeeze, **kw)
+    if margins is None:
+        fig = Figure(figsize=(width, height), layout="constrained")
+        return fig, fig.subplots(rows, cols, sharex=sharex, squeeze=squeeze, **kw)
+    fig = Figure(figsize=(width, height))
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=squeeze, **kw)
+    place(fig, margins)
+    return fig, axes
+
+
+def place(fig: Figure, margins: Margins) -> None:
+    """Put ``fig``'s grid of axes on ``margins`` (in)."""
+    w, h = fig.get_size_inches()
+    rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    m = margins
+    ah = (h - m.top - m.bottom - (rows - 1) * m.hspace) / rows  # one axes' height (in)
+    aw = (w - m.left - m.right - (cols - 1) * m.wspace) / cols
+    fig.subplots_adjust(left=m.left / w, right=1 - m.right / w, bottom=m.bottom / h,
+                        top=1 - m.top / h, hspace=m.hspace / ah, wspace=m.wspace / aw)
+
+
+#: Room (in) beside the y tick labels: ticks (3.5 pt) and their pad (3.5 pt), the axis
+#: label's pad (4 pt) and height (8 pt text), and a little air.
+Y_LABEL_ROOM = (3.5 + 3.5 + 4.0 + 8.0 * 1.25) / 72 + 0.04
+
+
+def fit_columns(fig: Figure) -> None:
+    """Widen the left margin, and the gap before each further column, to the widest y
+    tick labels of that column plus :data:`Y_LABEL_ROOM` where they need more than
+    :func:`place` gave (tick labels' widths depend on the data: "0.8165" against
+    "1.0"); measured with the Agg renderer's text metrics, without drawing."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    if not fig.axes or fig.get_layout_engine() is not None:  # a layout engine's own
+        return
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    renderer = canvas.get_renderer()
+    gs = fig.axes[0].get_subplotspec().get_gridspec()
+    cols = gs.get_geometry()[1]
+    need = [0.0] * cols  # per column: inches left of its axes
+    for ax in fig.axes:
+        spec = ax.get_subplotspec()
+        if spec is None or spec.get_gridspec() is not gs:
+            continue
+        with style():
+            labels = [t for t in ax.yaxis.get_ticklabels() if t.get_visible() and t.get_text()]
+            if not labels:
+                continue
+            width = max(t.get_window_extent(renderer).width for t in labels) / fig.dpi
+        c = spec.colspan.start
+        need[c] = max(need[c], width + (Y_LABEL_ROOM if ax.get_ylabel() else 0.0))
+    w, _ = fig.get_size_inches()
+    sp = fig.subplotpars
+    left = sp.left * w
+    aw = (sp.right - sp.left) * w / (cols + (cols - 1) * sp.wspace)  # one axes' width (in)
+    gap = sp.wspace * aw
+    new_left, new_gap = max(left, need[0]), max([gap, *need[1:]])
+    if new_left > left or new_gap > gap:
+        aw = ((sp.right * w) - new_left - (cols - 1) * new_gap) / cols
+        fig.subplots_adjust(left=new_left / w, wspace=new_gap / aw if cols > 1 else sp.wspace)
+
+
+def suptitle(fig: Figure, text: str) -> None:
+    """``fig``'s title, :data:`SUPTITLE_PAD` inches below its top edge."""
+    fig.suptitle(text, y=1 - SUPTITLE_PAD / fig.get_size_inches()[1], va="top")
+
+
+def legend_rows(entries: int, ncol: int) -> int:
+    """Rows of a legend of ``entries`` in ``ncol`` columns."""
+    return -(-entries // ncol)
+
+
+def decimate(x: NDArray[np.float64], y: NDArray[np.float64], columns: int
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(x, y) of a curve sampled in increasing ``x``, as drawn on ``columns`` pixel
+    columns: with more than 4 samples per column, each run of samples of one column
+    becomes its first, lowest, highest and last sample (in their order; NaN samples,
+    a gap, are left out of a column's extremes, and a column of NaNs stays a gap), so
+    that the drawn line covers the same pixels, its minimum and maximum included;
+    else the samples as they are."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = len(x)
+    if columns < 1 or n <= 4 * columns or x[-1] <= x[0]:
+        return x, y
+    col = np.minimum(((x - x[0]) / (x[-1] - x[0]) * columns).astype(np.int64), columns - 1)
+    start = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])  # each column's first sample
+    end = np.r_[start[1:], n] - 1
+    lo = np.where(np.isnan(y), np.inf, y)
+    hi = np.where(np.isnan(y), -np.inf, y)
+    i_lo = _segment_arg(lo, start, np.minimum)
+    i_hi = _segment_arg(hi, start, np.maximum)
+    gap = ~np.isfinite(lo[i_lo])  # the column holds only NaNs
+    i_lo[gap] = start[gap]
+    i_hi[gap] = start[gap]
+    keep = np.unique(np.concatenate([start, end, i_lo, i_hi]))
+    return x[keep], y[keep]
+
+
+def _segment_arg(v: NDArray[np.float64], start: NDArray[np.int64], op: Any
+                 ) -> NDArray[np.int64]:
+    """Per segment ``v[start[k]:start[k + 1]]`` (``start`` increasing, from 0), the
+    index in ``v`` of its first extreme (``op``: np.minimum or np.maximum)."""
+    best = op.reduceat(v, start)
+    seg = np.repeat(np.arange(len(start)), np.diff(np.r_[start, len(v)]))
+    hit = np.flatnonzero(v == best[seg])
+    sh = seg[hit]  # increasing; every segment attains its extreme
+    return hit[np.r_[True, sh[1:] != sh[:-1]]]
 
 
 def intervals(t: NDArray[np.float64], flag: NDArray[np.bool_]) -> list[tuple[float, float]]:
@@ -179,5 +310,14 @@ def save(fig: Figure, out_dir: str | Path, name: str, fmt: str) -> Path:
     """Write ``fig`` as ``out_dir/name.fmt`` (atomic; PNG at :data:`PNG_DPI` dpi)
     and close it."""
     check_format(fmt)
+    fit_columns(fig)  # fixed margins: room for the tick labels drawn
     with style():
         return save_figure(fig, Path(out_dir) / f"{name}.{fmt}", fmt=fmt, dpi=PNG_DPI)
+
+
+def plot(ax: Axes, x: NDArray[np.float64], y: NDArray[np.float64], **kw: Any) -> Any:
+    """``ax.plot(x, y, **kw)`` of a curve in increasing ``x``, decimated to the axes'
+    pixel columns at :data:`PNG_DPI` (:func:`decimate`; its position is fixed by
+    :func:`place`)."""
+    width_in = ax.get_position().width * ax.get_figure(root=True).get_size_inches()[0]
+    return ax.plot(*decimate(x, y, int(width_in * PNG_DPI)), **kw)

@@ -122,9 +122,9 @@ def _frames(run: ReplayRun) -> dict[str, Any]:
 
 
 def _truth(out: dict[str, Any], run: ReplayRun) -> None:
-    """The true distances (pybullet closest points between the replayed robot's
-    collision geometry and the rebuilt obstacles, 20 Hz): the whole robot and the
-    controlled chain, each with its instant."""
+    """The true distances (between the replayed robot's collision geometry and the
+    rebuilt obstacles, 20 Hz, :meth:`hri_tools.sim.plant.Plant.closest_distances`): the
+    whole robot and the controlled chain, each with its instant."""
     if run.truth_t.size:
         reason = "the distance was never finite (no collision geometry on these links)"
     elif not run.options.ground_truth:

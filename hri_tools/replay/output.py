@@ -7,14 +7,20 @@ One run (no ``--compare``): ``/robot_description`` (the URDF, latched), the TF t
 ``/replay/control_status`` (``hri_msgs/msg/ControlStatus``, every control cycle),
 per processed frame ``/replay/obstacles`` (the cloud the controller saw) and
 ``/replay/removed`` (the robot's points) in the robot's root frame, the end-effector
-path and its reference as growing clouds ``/replay/ee_path``,
-``/replay/reference_path`` and poses ``/replay/ee_pose``, ``/replay/reference_pose``
-(100 Hz). With several runs (``--compare``) each run's topics are under ``/<run>/``
-(``/avoidance/joint_states``, ``/avoidance/obstacles``, ...) and its frames named
-``<run>/<link>``, each run's root under a shared ``world`` (identity, on
-``/tf_static``); ``/tf``, ``/tf_static`` and ``/robot_description`` are shared, so no
-frame has two parents. Log time = replay time: the bytes depend only on the inputs.
-See docs/replay.md (Outputs).
+path and its reference so far as clouds ``/replay/ee_path``, ``/replay/reference_path``
+(per processed frame) and poses ``/replay/ee_pose``, ``/replay/reference_pose``
+(100 Hz). Each path message holds the path from its start to the frame's current
+100 Hz sample, thinned in space (:func:`path_samples`: the first sample in each cube
+of :data:`PATH_STEP_M`, plus the current one), so that the newest message alone (what
+Foxglove's 3D panel shows, also after a seek) draws the whole path at 3D-panel
+resolution, and a message's size grows with the volume the path has swept, not with
+the log's length (a path that repeats itself stops growing; not increments for the
+panel's decay time to accumulate, which a seek back would lose). With several runs
+(``--compare``) each run's topics are under ``/<run>/`` (``/avoidance/joint_states``,
+``/avoidance/obstacles``, ...) and its frames named ``<run>/<link>``, each run's root
+under a shared ``world`` (identity, on ``/tf_static``); ``/tf``, ``/tf_static`` and
+``/robot_description`` are shared, so no frame has two parents. Log time = replay
+time: the bytes depend only on the inputs. See docs/replay.md (Outputs).
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ from hri_tools.robot import RobotModel, load_robot
 
 RATE_HZ = 100.0  # /tf, /joint_states and the poses; the control status every cycle
 WORLD_FRAME = "world"  # the shared root of several runs' trees
+PATH_STEP_M = 0.002  # the paths' cube edge: each sample within √3 · 2 mm of a kept one
 _FRAME_EPS_S = 1e-12
 
 
@@ -143,15 +150,16 @@ def status_columns(run: ReplayRun) -> dict[str, np.ndarray]:
 
 
 class _Stream(NamedTuple):
-    """Messages of one topic to merge by log time: their times and how to write one."""
+    """Messages of one topic to merge by log time: their times (nondecreasing) and
+    either the encoded ``series`` or how to write the messages ``[k0, k1)``."""
 
     times_ns: np.ndarray
-    write: Callable[[int], None]
+    series: EncodedSeries | None = None
+    write: Callable[[int, int], None] | None = None
 
 
-def _encoded(w: LogWriter, series: EncodedSeries) -> _Stream:
-    return _Stream(np.asarray(series.log_times_ns, dtype=np.int64),
-                   lambda k: w.write_encoded(series, k))
+def _encoded(series: EncodedSeries) -> _Stream:
+    return _Stream(np.asarray(series.log_times_ns, dtype=np.int64), series=series)
 
 
 def _pose_rows(run: ReplayRun, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -185,50 +193,79 @@ def _run_streams(w: LogWriter, run: ReplayRun, model: RobotModel, tp: RunTopics
     out: list[_Stream] = []
     frames = robot_frames(model, tp.frame_prefix)
     if frames.moving and len(steps):
-        out.append(_encoded(w, w.encode_tf_series(ns, frames.moving,
+        out.append(_encoded(w.encode_tf_series(ns, frames.moving,
                                                   moving_transforms(model, run.q[steps]))))
     if run.T_bd is None and len(run.T_bd_t):  # a moving camera: its pose per frame
         edge = [(root, tp.frame_prefix + schemas.DEPTH_FRAME)]
-        out.append(_encoded(w, w.encode_tf_series(_ns(run.T_bd_t), edge,
+        out.append(_encoded(w.encode_tf_series(_ns(run.T_bd_t), edge,
                                                   run.T_bd_frames[:, None])))
     js = cs.joint_state_layout(model.joint_names, velocity=False)
-    out.append(_encoded(w, cs.series(tp.joint_states, js, ns,
+    out.append(_encoded(cs.series(tp.joint_states, js, ns,
                                      {"position": np.asarray(run.q, float)[steps]})))
-    chain = model.chain(run.chain)
-    status = cs.control_status_layout(root, chain.joint_names, run.segment_names)
-    out.append(_encoded(w, cs.series(tp.control_status, status, _ns(t), status_columns(run))))
     ee, has_ref, ref = _pose_rows(run, steps)
     pose = cs.pose_stamped_layout(root)
-    out.append(_encoded(w, cs.series(tp.ee_pose, pose, ns, {"pose": ee})))
+    out.append(_encoded(cs.series(tp.ee_pose, pose, ns, {"pose": ee})))
     if has_ref.any():
-        out.append(_encoded(w, cs.series(tp.reference_pose, pose, ns[has_ref],
+        out.append(_encoded(cs.series(tp.reference_pose, pose, ns[has_ref],
                                          {"pose": ref[has_ref]})))
     out.extend(_cloud_streams(w, run, tp, root, t[steps], ee[:, :3], has_ref, ref[:, :3]))
+    # every cycle, last among messages of the same instant: a 100 Hz instant's status
+    # and the cycles up to the next one are written in one call
+    chain = model.chain(run.chain)
+    status = cs.control_status_layout(root, chain.joint_names, run.segment_names)
+    out.append(_encoded(cs.series(tp.control_status, status, _ns(t), status_columns(run))))
     return out
+
+
+def path_samples(points: np.ndarray, step: float = PATH_STEP_M) -> np.ndarray:
+    """Indices (increasing) of the first of the (N, 3) ``points`` (m, in order) in each
+    cube of edge ``step`` (m) of the grid through the frame's origin: index 0 among them,
+    and every point within √3 · ``step`` of a kept one at or before it."""
+    if not len(points):
+        return np.zeros(0, dtype=np.int64)
+    keys = np.floor(np.asarray(points, dtype=float) / step).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    return np.sort(first)
+
+
+def path_so_far(kept: np.ndarray, n: int) -> np.ndarray:
+    """Indices of the path's first ``n`` points to draw: those of ``kept``
+    (:func:`path_samples`) below ``n``, and the current point ``n - 1``."""
+    head = kept[:np.searchsorted(kept, n)]
+    return head if n == 0 or (len(head) and head[-1] == n - 1) else np.r_[head, n - 1]
 
 
 def _cloud_streams(w: LogWriter, run: ReplayRun, tp: RunTopics, root: str, t_steps: np.ndarray,
                    path: np.ndarray, has_ref: np.ndarray, ref: np.ndarray) -> list[_Stream]:
     """Per processed frame (up to the last step): the obstacle cloud, the removed points
-    and the paths so far (the steps up to the first at or after the frame)."""
+    and the paths so far (the steps up to the first at or after the frame, thinned by
+    :func:`path_so_far`)."""
     frame_t = np.asarray(run.frames.t, dtype=float)
     upto = np.searchsorted(t_steps, frame_t - _FRAME_EPS_S, side="left") + 1
     frame_t = frame_t[upto <= len(t_steps)]
     fns = _ns(frame_t)
     clouds, removed = run.obstacle_clouds, run.removed_clouds
+    ref_steps = np.flatnonzero(has_ref)  # the steps with a reference
+    ref = ref[ref_steps]
+    ref_upto = np.searchsorted(ref_steps, upto)  # how many of them up to each frame
+    kept, ref_kept = path_samples(path), path_samples(ref)
 
     def frame(f: int) -> None:
-        n = int(upto[f])
         if f < len(clouds):
             w.write_pointcloud(tp.obstacles, int(fns[f]), root, clouds[f])
         if f < len(removed) and removed[f] is not None:
             w.write_pointcloud(tp.removed, int(fns[f]), root, removed[f])
-        w.write_pointcloud(tp.ee_path, int(fns[f]), root, path[:n])
-        r = ref[:n][has_ref[:n]]
-        if len(r):
-            w.write_pointcloud(tp.reference_path, int(fns[f]), root, r)
+        w.write_pointcloud(tp.ee_path, int(fns[f]), root, path[path_so_far(kept, int(upto[f]))])
+        m = int(ref_upto[f])
+        if m:
+            w.write_pointcloud(tp.reference_path, int(fns[f]), root,
+                               ref[path_so_far(ref_kept, m)])
 
-    return [_Stream(fns, frame)]
+    def frames(k0: int, k1: int) -> None:
+        for f in range(k0, k1):
+            frame(f)
+
+    return [_Stream(fns, write=frames)]
 
 
 def _static_edges(pairs: Sequence[tuple[str, ReplayRun]], topics: dict[str, RunTopics],
@@ -254,18 +291,31 @@ def _write(pairs: Sequence[tuple[str, ReplayRun]], topics: dict[str, RunTopics],
                   for e in robot_frames(model, topics[name].frame_prefix).static]
         w.write_robot(t0, model, prefix=topics[pairs[0][0]].frame_prefix,
                       extra_static=[*others, *_static_edges(pairs, topics, model)])
-        _merge([s for name, run in pairs for s in _run_streams(w, run, model, topics[name])])
+        _merge(w, [s for name, run in pairs for s in _run_streams(w, run, model,
+                                                                  topics[name])])
 
 
-def _merge(streams: list[_Stream]) -> None:
+def _merge(w: LogWriter, streams: list[_Stream]) -> None:
     """Write every message of ``streams`` in log-time order (ties: stream order, then
-    message order), so that the file reads in time order chunk after chunk."""
+    message order), so that the file reads in time order chunk after chunk: each run of
+    encoded messages (of any series) in one call, each run of one other stream's."""
     if not streams:
         return
     times = np.concatenate([s.times_ns for s in streams])
     which = np.concatenate([np.full(len(s.times_ns), i) for i, s in enumerate(streams)])
     index = np.concatenate([np.arange(len(s.times_ns)) for s in streams])
     order = np.lexsort((index, which, times))
-    writers = [s.write for s in streams]
-    for i, k in zip(which[order].tolist(), index[order].tolist(), strict=True):
-        writers[i](k)
+    which, index = which[order], index[order]
+    encoded = np.array([s.series is not None for s in streams])[which]
+    # a run ends where encoded and other messages meet, or another stream's begin
+    cut = (encoded[1:] != encoded[:-1]) | (~encoded[1:] & (which[1:] != which[:-1]))
+    starts = np.flatnonzero(np.r_[True, cut]).tolist()
+    series = [s.series for s in streams if s.series is not None]
+    slot = np.cumsum([s.series is not None for s in streams]) - 1  # stream → its series
+    for a, b in zip(starts, [*starts[1:], len(which)], strict=True):
+        if encoded[a]:
+            w.write_encoded_many(series, slot[which[a:b]].tolist(), index[a:b].tolist())
+        else:  # one stream's messages a..b: consecutive, its times being nondecreasing
+            write = streams[int(which[a])].write
+            assert write is not None
+            write(int(index[a]), int(index[a]) + b - a)

@@ -51,7 +51,7 @@ class FrameCloud:
     points: Array  # (N, 3) after voxel downsampling, sorted (deterministic)
     kept: int  # obstacle pixels before downsampling
     removed: int  # pixels removed as robot
-    removed_points: Array | None = None  # the robot's points, downsampled (on request)
+    removed_points: Array | None = None  # the robot's points, downsampled, unsorted (on request)
     isolated: int = 0  # kept pixels dropped as isolated (not obstacles)
 
 
@@ -59,10 +59,12 @@ class FrameCloud:
 MAX_GRID_VOXELS = 2**63 - 1
 
 
-def voxel_downsample(points: Array, voxel: float) -> Array:
+def voxel_downsample(points: Array, voxel: float, *, ordered: bool = True) -> Array:
     """Voxel-grid downsampling (centroid per occupied voxel), bit for bit open3d's
     ``PointCloud.voxel_down_sample`` (tests/replay/test_replay_perception.py); the rows
-    are sorted lexicographically so that the output does not depend on hash order.
+    are sorted lexicographically so that the output does not depend on hash order
+    (``ordered`` False: the same rows in an order that depends only on the input,
+    for a cloud that is only written out: the robot's points in ``replay.mcap``).
 
     ``points`` (N, 3) in any frame (m), ``voxel`` the edge (m; ≤ 0: no downsampling).
     Raises :class:`PerceptionError` for a non-finite point or voxel (open3d would give
@@ -73,13 +75,13 @@ def voxel_downsample(points: Array, voxel: float) -> Array:
         raise PerceptionError(f"voxel downsampling: the voxel size is {voxel} (not finite)")
     if voxel <= 0 or len(pts) == 0:
         return pts
-    if not np.isfinite(pts).all():
-        bad = int((~np.isfinite(pts)).any(axis=1).sum())
+    lo_pts, hi_pts, bad = _bounds(pts)  # one pass (numpy's axis-0 min of (N, 3) is slow)
+    if bad:
         raise PerceptionError(f"voxel downsampling: {bad} of {len(pts)} points have a "
                               "non-finite coordinate (NaN or inf)")
-    lo = pts.min(axis=0) - voxel * 0.5
+    lo = lo_pts - voxel * 0.5
     with np.errstate(over="ignore"):  # an overflow to inf is refused just below
-        top = np.floor((pts.max(axis=0) - lo) / voxel)  # the last cell per axis, as the kernel
+        top = np.floor((hi_pts - lo) / voxel)  # the last cell per axis, as the kernel
     voxels = 1
     for c in top:
         voxels = voxels * (int(c) + 1) if np.isfinite(c) else MAX_GRID_VOXELS + 1
@@ -89,7 +91,75 @@ def voxel_downsample(points: Array, voxel: float) -> Array:
                               f"{span[0]:.3g} x {span[1]:.3g} x {span[2]:.3g} m makes a grid "
                               f"of {voxels:.3g} voxels, more than an int64 key holds "
                               f"(2^63): use a larger voxel")
-    return _sorted_rows(_voxel_centroids(pts, float(voxel)))
+    if voxels <= max(DENSE_GRID_VOXELS, DENSE_VOXELS_PER_POINT * len(pts)):
+        out = _dense_centroids(pts, float(voxel), lo, top.astype(np.int64))
+    else:
+        out = _voxel_centroids(pts, float(voxel))
+    return _sorted_rows(out) if ordered else out
+
+
+#: A grid of at most this many voxels (or this many per point) is indexed directly
+#: (:func:`_dense_centroids`, one slot per voxel) instead of sorting the keys.
+DENSE_GRID_VOXELS = 2**18
+DENSE_VOXELS_PER_POINT = 32
+
+
+@njit(cache=True)
+def _bounds(points: Array) -> tuple[Array, Array, int]:
+    """(per-axis minimum, per-axis maximum, rows with a non-finite coordinate) of
+    ``points`` (N, 3; the extremes over the finite coordinates)."""
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    bad = 0
+    for i in range(points.shape[0]):
+        ok = True
+        for c in range(3):
+            x = points[i, c]
+            if not np.isfinite(x):
+                ok = False
+            else:
+                lo[c] = min(lo[c], x)
+                hi[c] = max(hi[c], x)
+        if not ok:
+            bad += 1
+    return lo, hi, bad
+
+
+@njit(cache=True)
+def _dense_centroids(points: Array, voxel: float, lo: Array, top: NDArray[np.int64]
+                     ) -> Array:
+    """:func:`_voxel_centroids` on a small grid: the same voxels (``lo``: the cloud's
+    minimum less half a voxel, m; ``top``: the last cell per axis) and the same sums
+    in index order, a voxel found by its slot in a table over the whole grid instead
+    of by sorting (the voxels come out in first-point order, sorted afterwards)."""
+    n = points.shape[0]
+    s1 = top[1] + 1
+    s2 = top[2] + 1
+    slot = np.full((top[0] + 1) * s1 * s2, -1, np.int32)  # fewer than 2^31 points
+    sums = np.zeros((n, 3))
+    count = np.zeros(n, np.int64)
+    m = 0
+    for i in range(n):
+        a = np.int64(np.floor((points[i, 0] - lo[0]) / voxel))
+        b = np.int64(np.floor((points[i, 1] - lo[1]) / voxel))
+        c = np.int64(np.floor((points[i, 2] - lo[2]) / voxel))
+        k = (a * s1 + b) * s2 + c
+        s = slot[k]
+        if s < 0:
+            s = m
+            slot[k] = np.int32(m)
+            m += 1
+        sums[s, 0] += points[i, 0]
+        sums[s, 1] += points[i, 1]
+        sums[s, 2] += points[i, 2]
+        count[s] += 1
+    out = np.empty((m, 3))
+    for s in range(m):
+        f = float(count[s])
+        out[s, 0] = sums[s, 0] / f
+        out[s, 1] = sums[s, 1] / f
+        out[s, 2] = sums[s, 2] / f
+    return out
 
 
 @njit(cache=True)
@@ -199,6 +269,7 @@ class Perception:
                     robot = np.concatenate((robot, keep[hit]))[np.argsort(index, kind="stable")]
                 keep = keep[~hit]
         keep, n_isolated = drop_isolated(keep, self.neighbour_radius, self.min_neighbours)
-        gone = voxel_downsample(robot, self.voxel) if robot is not None else None
+        gone = (voxel_downsample(robot, self.voxel, ordered=False) if robot is not None
+                else None)
         return FrameCloud(voxel_downsample(keep, self.voxel), len(keep), n_robot, gone,
                           n_isolated)

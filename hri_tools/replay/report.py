@@ -3,7 +3,6 @@ in one folder per log, and a summary over many logs."""
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import time
@@ -17,7 +16,6 @@ from hri_tools.config import Config
 from hri_tools.filtering.shapes import METHODS
 from hri_tools.replay.batch import run_batch
 from hri_tools.replay.claims import experiment_claims
-from hri_tools.replay.figure_workers import FigureWorkers
 from hri_tools.replay.figures import plot_replay
 from hri_tools.replay.metrics import replay_metrics
 from hri_tools.replay.metrics_common import SCHEMA_VERSION, comparison, headline
@@ -66,23 +64,9 @@ def variants(options: ReplayOptions, compare: str | None, config: Config
 
 
 def run_job(job: ReplayJob, progress: Callable[[float, float], None] | None = None, *,
-            on_frame: FrameCallback | None = None, workers: bool | None = None
-            ) -> dict[str, Any]:
+            on_frame: FrameCallback | None = None) -> dict[str, Any]:
     """Replay one log (each variant), write its outputs, return its summary;
-    ``on_frame`` sees the first variant's frames (the live view); ``workers``: draw
-    the figures in worker processes (:mod:`figure_workers`) started before the loops,
-    while ``replay.mcap`` is written, or here one at a time (the same files); None:
-    here (measured on an idle 2-core machine, the workers gained nothing:
-    docs/benchmarks.md)."""
-    if workers is None:
-        workers = False
-    with contextlib.ExitStack() as stack:
-        pool = stack.enter_context(FigureWorkers()) if workers and job.figures else None
-        return _run_job(job, progress, on_frame, pool)
-
-
-def _run_job(job: ReplayJob, progress: Callable[[float, float], None] | None,
-             on_frame: FrameCallback | None, pool: FigureWorkers | None) -> dict[str, Any]:
+    ``on_frame`` sees the first variant's frames (the live view)."""
     out = Path(job.out_dir)
     digest = job.config.digest()
     runs: list[tuple[str, ReplayRun]] = []
@@ -91,14 +75,13 @@ def _run_job(job: ReplayJob, progress: Callable[[float, float], None] | None,
         # the method the configuration gives, when not asked for: what the run used
         opt = dataclasses.replace(opt, method=opt.method or job.config.filter.method)
         t0 = time.perf_counter()
+        # the clouds: the snapshot shows one, replay.mcap each, with the robot's points
         run = replay_log(job.log, job.config, opt, progress, keep_clouds=job.mcap or job.figures,
-                         on_frame=on_frame if not runs else None)
+                         on_frame=on_frame if not runs else None, keep_removed=job.mcap)
         seconds[name] = time.perf_counter() - t0
         if job.compare == "methods":
             run.label = name
         runs.append((name, run))
-    drawn = (pool.submit([r for _, r in runs], out, fmt=job.figure_format)
-             if pool is not None else None)  # drawn while the rest is written
     metrics = {name: replay_metrics(run, config=job.config) for name, run in runs}
     scenario = runs[0][1].metadata.get("scenario") or None
     doc: dict[str, Any] = {"document": "metrics", "schema_version": SCHEMA_VERSION,
@@ -116,14 +99,11 @@ def _run_job(job: ReplayJob, progress: Callable[[float, float], None] | None,
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "metrics.json", _dumps(doc))
     files = ["metrics.json"]
-    if job.figures and drawn is None:
+    if job.figures:
         files += [p.name for p in plot_replay([r for _, r in runs], out,
                                               fmt=job.figure_format)]
-    if job.mcap:  # while the workers draw
-        write_replay_log(runs, out / "replay.mcap", digest)
-    if drawn is not None:
-        files += [p.name for p in drawn()]
     if job.mcap:
+        write_replay_log(runs, out / "replay.mcap", digest)
         files.append("replay.mcap")
     first = metrics[runs[0][0]]
     return {"log": job.log, "out_dir": str(out), "files": files,
@@ -144,7 +124,7 @@ def _headline(m: dict[str, Any]) -> dict[str, Any]:
 
 
 def _job_entry(job: ReplayJob) -> dict[str, Any]:
-    return run_job(job, workers=False)  # the batch's processes already share the cores
+    return run_job(job)
 
 
 def run_many(jobs: list[ReplayJob], n_jobs: int = 1, dask_address: str | None = None,

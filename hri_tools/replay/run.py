@@ -227,12 +227,17 @@ def _json_list(text: str) -> list[str]:
 def replay_log(path: str | Path, config: Config | None = None,
                options: ReplayOptions | None = None, progress: Progress | None = None,
                keep_clouds: bool = False, compiled: bool = True, *,
-               on_frame: FrameCallback | None = None) -> ReplayRun:
+               on_frame: FrameCallback | None = None,
+               keep_removed: bool | None = None) -> ReplayRun:
     """Replay the log at ``path`` (see the module docstring).
 
     The control cycles between events run compiled (:mod:`cycles`), to the same
     bits as in Python; ``compiled`` False runs every cycle in Python. ``on_frame``
-    is called after each processed frame (:class:`FrameEvent`; the live view)."""
+    is called after each processed frame (:class:`FrameEvent`; the live view).
+    ``keep_clouds``: keep each processed frame's obstacle cloud
+    (``ReplayRun.obstacle_clouds``, no extra work); ``keep_removed``: also the robot's
+    points, downsampled (``ReplayRun.removed_clouds``, 0.1-0.5 ms a frame; default:
+    as ``keep_clouds``)."""
     cfg = config if config is not None else Config()
     opt = options if options is not None else ReplayOptions()
     path = Path(path)
@@ -241,6 +246,7 @@ def replay_log(path: str | Path, config: Config | None = None,
     if opt.task not in tasks.TASKS:
         raise ReplayError(f"--task: {opt.task!r} is not one of {', '.join(tasks.TASKS)}")
     tol_ns = round(opt.tolerance_ms * 1e6)
+    with_removed = keep_clouds if keep_removed is None else keep_removed
     t_setup = time.perf_counter()
     with contextlib.ExitStack() as es:
         reader, truncated = _open(path, es)
@@ -313,13 +319,14 @@ def replay_log(path: str | Path, config: Config | None = None,
                     c1 = clock()
                     cloud = loop.see(pending.stamp_ns / 1e9, pending.depth, camera,
                                      pending.T_bd, pending.q, plant.q(),
-                                     keep_clouds or on_frame is not None)
+                                     with_removed or on_frame is not None)
                     wall["perception"] += clock() - c1
                     T_bd_t.append(pending.stamp_ns / 1e9)
                     T_bd_frames.append(pending.T_bd)
                     c0 += clock() - c1
                     if keep_clouds:
                         clouds.append(cloud.points)
+                    if with_removed:
                         removed.append(cloud.removed_points)
                     if on_frame is not None:
                         on_frame(FrameEvent(

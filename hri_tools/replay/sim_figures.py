@@ -63,7 +63,8 @@ def trajectory_figure(runs: Sequence[SimulationRun], title: str = "") -> Figure:
     e2 = np.cross(n, e1)
     styles = fs.run_styles([run_label(r) for r in runs])
     with fs.style():
-        fig, axes = fs.figure(1, 1, height=4.2, width=fs.WIDTH * 0.62, sharex=False)
+        fig, axes = fs.figure(1, 1, height=4.2, width=fs.WIDTH * 0.62, sharex=False,
+                              margins=fs.Margins(top=0.34))
         ax = axes[0, 0]
         rel = runs[0].records["p_d"] - center
         ax.plot(rel @ e1, rel @ e2, color="k", lw=0.7, ls=(0, (1, 1.5)), label="reference p_d")
@@ -82,7 +83,7 @@ def trajectory_figure(runs: Sequence[SimulationRun], title: str = "") -> Figure:
         ax.set_xlabel("e₁ (m)")
         ax.set_ylabel("e₂ (m)")
         fs.legend(ax, loc="center", fontsize=6)
-        fig.suptitle(f"{title}End-effector path in the circle's plane")
+        fs.suptitle(fig, f"{title}End-effector path in the circle's plane")
     return fig
 
 

@@ -36,6 +36,9 @@ VIEWS = (("top view (x–y)", (0, 1)), ("side view (x–z)", (0, 2)))
 ROBOT_GREY = "0.82"
 CLOUD_COLOUR = "0.2"
 PAIR_COLOUR = "#CC79A7"
+#: Room for a row's two title lines above it and the x tick labels of the row above.
+MARGINS = fs.Margins(top=0.68, bottom=0.45, hspace=0.82, wspace=0.8)
+LEGEND_COLUMNS = 3
 
 
 class Instant(NamedTuple):
@@ -152,7 +155,9 @@ def snapshot_figure(runs: Sequence[ReplayRun]) -> Figure:
     styles = fs.run_styles([r.label for r in runs])
     with fs.style():
         fig, axes = fs.figure(len(runs), len(VIEWS), height=3.1 * len(runs) + 0.3,
-                              sharex=False)
+                              sharex=False, margins=MARGINS)
+        fs.suptitle(fig, "The robot among the obstacle cloud at the closest approach "
+                         "(base frame)")
         for row, (r, rs) in enumerate(zip(runs, styles, strict=True)):
             inst = closest_instant(r)
             if inst is None:
@@ -189,8 +194,8 @@ def snapshot_figure(runs: Sequence[ReplayRun]) -> Figure:
             for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
                 entries.setdefault(lab, h)
         if entries:
-            fig.legend(list(entries.values()), list(entries), loc="outside lower center",
-                       ncol=3)
-        fig.suptitle("The robot among the obstacle cloud at the closest approach "
-                     "(base frame)")
+            rows = fs.legend_rows(len(entries), LEGEND_COLUMNS)
+            fs.place(fig, MARGINS._replace(bottom=MARGINS.bottom + 0.16 * rows + 0.1))
+            fig.legend(list(entries.values()), list(entries), loc="lower center",
+                       ncol=LEGEND_COLUMNS)
     return fig

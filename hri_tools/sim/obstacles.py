@@ -3,7 +3,8 @@ static world (floor, back wall) that the camera sees as background.
 
 Obstacle bodies have mass 0 and collide with nothing (pybullet collision
 filter 0): they are moved kinematically each step and never push the robot;
-the plant still measures distances to them with ``getClosestPoints``.
+the plant still measures distances to them (:meth:`Plant.closest_distances
+<hri_tools.sim.plant.Plant.closest_distances>`, from their collision shapes).
 """
 
 from __future__ import annotations

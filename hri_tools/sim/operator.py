@@ -13,6 +13,7 @@ with ``height`` (1.75 m: torso 0.38 m wide, 0.22 m deep, 0.58 m tall; arms
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,6 +36,13 @@ SHIRT = [0.2, 0.55, 0.35, 1.0]
 TROUSERS = [0.2, 0.22, 0.3, 1.0]
 LIMBS = {"upper_arm": (0.30, 0.05, SHIRT), "forearm": (0.27, 0.045, SKIN),
          "thigh": (0.45, 0.07, TROUSERS), "shin": (0.45, 0.055, TROUSERS)}  # length, radius (m)
+#: the limb capsules, in :meth:`Operator.parts` order
+LIMB_NAMES = tuple(f"{side}_{limb}" for side in ("left", "right") for limb in LIMBS)
+
+
+def _norm(v: Array) -> float:
+    """‖v‖ as ``np.linalg.norm`` computes it (to the bit), without its overhead."""
+    return float(np.sqrt(v.dot(v)))
 
 
 @dataclass(frozen=True)
@@ -47,7 +55,7 @@ class Part:
     rgba: list[float]
 
 
-def _quat_z_to(d: Array) -> list[float]:
+def _quat_z_to(d: Array | tuple[float, float, float]) -> list[float]:
     """pybullet quaternion (x, y, z, w) turning +z onto unit vector ``d``."""
     x, y, z = float(d[0]), float(d[1]), float(d[2])
     if z < -1 + 1e-12:
@@ -58,27 +66,42 @@ def _quat_z_to(d: Array) -> list[float]:
     return [-y / n, x / n, 0.0, w / n]
 
 
+Vec = tuple[float, float, float]
+
+
 def two_link_arm(shoulder: Array, goal: Array, l1: float, l2: float) -> tuple[Array, Array]:
     """Elbow and hand of an arm (segments ``l1``, ``l2``) reaching for ``goal``:
     straight toward it when out of reach, else bent with the elbow down."""
-    v = goal - shoulder
-    d = float(np.linalg.norm(v))
+    elbow, hand = _arm((float(shoulder[0]), float(shoulder[1]), float(shoulder[2])),
+                       (float(goal[0]), float(goal[1]), float(goal[2])), l1, l2)
+    return np.array(elbow), np.array(hand)
+
+
+def _arm(shoulder: Vec, goal: Vec, l1: float, l2: float) -> tuple[Vec, Vec]:
+    """:func:`two_link_arm` in scalar arithmetic (points in m, base frame)."""
+    sx, sy, sz = shoulder
+    vx, vy, vz = goal[0] - sx, goal[1] - sy, goal[2] - sz
+    d = math.sqrt(vx * vx + vy * vy + vz * vz)
     if d < 1e-9:
-        v, d = np.array([0.0, 0.0, -1.0]), 1e-9
-    u = v / d
+        vx, vy, vz, d = 0.0, 0.0, -1.0, 1e-9
+    ux, uy, uz = vx / d, vy / d, vz / d
     if d >= l1 + l2 - 1e-9:
-        elbow = shoulder + l1 * u
-        return elbow, elbow + l2 * u
+        elbow = (sx + l1 * ux, sy + l1 * uy, sz + l1 * uz)
+        return elbow, (elbow[0] + l2 * ux, elbow[1] + l2 * uy, elbow[2] + l2 * uz)
     d = max(d, abs(l1 - l2) + 1e-6)
-    down = np.array([0.0, 0.0, -1.0])
-    w = down - np.dot(down, u) * u
-    if np.linalg.norm(w) < 1e-9:
-        w = np.cross(u, [1.0, 0.0, 0.0])
-    w /= np.linalg.norm(w)
+    # w: straight down, less its part along u
+    k = 0.0 * ux + 0.0 * uy + -1.0 * uz
+    wx, wy, wz = 0.0 - k * ux, 0.0 - k * uy, -1.0 - k * uz
+    if math.sqrt(wx * wx + wy * wy + wz * wz) < 1e-9:  # u vertical: u × x̂
+        wx, wy, wz = uy * 0.0 - uz * 0.0, uz * 1.0 - ux * 0.0, ux * 0.0 - uy * 1.0
+    n = math.sqrt(wx * wx + wy * wy + wz * wz)
+    wx, wy, wz = wx / n, wy / n, wz / n
     cos_a = (l1**2 + d**2 - l2**2) / (2 * l1 * d)
-    a = float(np.arccos(np.clip(cos_a, -1.0, 1.0)))
-    elbow = shoulder + l1 * (np.cos(a) * u + np.sin(a) * w)
-    return elbow, shoulder + d * u
+    a = math.acos(min(max(cos_a, -1.0), 1.0))
+    ca, sa = math.cos(a), math.sin(a)
+    elbow = (sx + l1 * (ca * ux + sa * wx), sy + l1 * (ca * uy + sa * wy),
+             sz + l1 * (ca * uz + sa * wz))
+    return elbow, (sx + d * ux, sy + d * uy, sz + d * uz)
 
 
 @dataclass
@@ -119,52 +142,63 @@ class Operator:
         g = self.path.position(t)
         g[2] = 0.0
         d = self.face[:2] - g[:2]
-        heading = float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-9 else 0.0
+        heading = float(np.arctan2(d[1], d[0])) if _norm(d) > 1e-9 else 0.0
         v = self.path.velocity(t)
-        return g, rot_z(heading), float(np.linalg.norm(v[:2]))
+        return g, rot_z(heading), _norm(v[:2])
 
     def reach(self, t: float) -> float:
         """Reach fraction at ``t`` (0 arm down … 1 pointing at the target)."""
-        return float(np.clip(np.interp(t, self.reach_times, self.reach_values), 0.0, 1.0))
+        return min(max(float(np.interp(t, self.reach_times, self.reach_values)), 0.0), 1.0)
 
     def placements(self, t: float) -> list[tuple[Array, list[float]]]:
-        """(position, pybullet quaternion) of every part at ``t``, in :meth:`parts` order."""
+        """(position, pybullet quaternion) of every part at ``t``, in :meth:`parts` order.
+
+        Scalar arithmetic (a ground-truth query moves the operator 20 times per
+        simulated second): the heading is a rotation about z, ``(c, −s; s, c)``."""
         s = self._s
         g, R, speed = self._frame(t)
-        swing = 0.4 * min(speed / 1.2, 1.0) * np.sin(2 * np.pi * t / GAIT_PERIOD)
+        gx, gy, gz = float(g[0]), float(g[1]), float(g[2])
+        c, sn = float(R[0, 0]), float(R[1, 0])
+        swing = 0.4 * min(speed / 1.2, 1.0) * math.sin(2 * math.pi * t / GAIT_PERIOD)
 
-        def world(p_local: Array) -> Array:
-            return g + R @ p_local
+        def world(x: float, y: float, z: float) -> Vec:
+            return (gx + c * x - sn * y, gy + sn * x + c * y, gz + z)
+
+        def along(p: Vec, length: float, x: float, z: float) -> Vec:  # p + length R (x, 0, z)
+            return (p[0] + length * (c * x), p[1] + length * (sn * x), p[2] + length * z)
 
         qR = quat.from_matrix(R)
         q_body = [float(qR[1]), float(qR[2]), float(qR[3]), float(qR[0])]
-        out: list[tuple[Array, list[float]]] = [
-            (world(np.array([0.0, 0.0, 1.21 * s])), q_body),
-            (world(np.array([0.0, 0.0, 1.64 * s])), q_body)]
-        limbs: dict[str, tuple[Array, Array]] = {}
+        out: list[tuple[Array, list[float]]] = [(np.array(world(0.0, 0.0, 1.21 * s)), q_body),
+                                                (np.array(world(0.0, 0.0, 1.64 * s)), q_body)]
+        limbs: dict[str, tuple[Vec, Vec]] = {}
+        l1, l2 = LIMBS["upper_arm"][0] * s, LIMBS["forearm"][0] * s
+        target = (float(self.reach_target[0]), float(self.reach_target[1]),
+                  float(self.reach_target[2]))
         for side, sign in (("left", 1.0), ("right", -1.0)):
-            shoulder = world(np.array([0.0, sign * 0.245 * s, 1.44 * s]))
+            shoulder = world(0.0, sign * 0.245 * s, 1.44 * s)
             phase = swing if side == "left" else -swing
-            hang = R @ np.array([np.sin(-phase), 0.0, -np.cos(phase)])
-            l1, l2 = LIMBS["upper_arm"][0] * s, LIMBS["forearm"][0] * s
-            hand = shoulder + (l1 + l2) * hang
+            sin_p, cos_p = math.sin(phase), math.cos(phase)
+            hand = along(shoulder, l1 + l2, math.sin(-phase), -cos_p)
             if side == self.arm:
                 r = self.reach(t)
-                hand = (1 - r) * hand + r * self.reach_target
-            elbow, hand = two_link_arm(shoulder, hand, l1, l2)
+                hand = ((1 - r) * hand[0] + r * target[0], (1 - r) * hand[1] + r * target[1],
+                        (1 - r) * hand[2] + r * target[2])
+            elbow, hand = _arm(shoulder, hand, l1, l2)
             limbs[f"{side}_upper_arm"] = (shoulder, elbow)
             limbs[f"{side}_forearm"] = (elbow, hand)
-            hip = world(np.array([0.0, sign * 0.1 * s, 0.92 * s]))
-            thigh = R @ np.array([np.sin(phase), 0.0, -np.cos(phase)])
-            shin = R @ np.array([np.sin(0.5 * phase), 0.0, -np.cos(0.5 * phase)])
-            knee = hip + LIMBS["thigh"][0] * s * thigh
+            hip = world(0.0, sign * 0.1 * s, 0.92 * s)
+            knee = along(hip, LIMBS["thigh"][0] * s, sin_p, -cos_p)
             limbs[f"{side}_thigh"] = (hip, knee)
-            limbs[f"{side}_shin"] = (knee, knee + LIMBS["shin"][0] * s * shin)
-        for part in self.parts()[2:-1]:
-            a, b = limbs[part.name]
-            axis = b - a
-            out.append(((a + b) / 2, _quat_z_to(axis / np.linalg.norm(axis))))
-        out.append((world(np.array([0.0, 0.0, 0.92 * s])), q_body))
+            limbs[f"{side}_shin"] = (knee, along(knee, LIMBS["shin"][0] * s,
+                                                 math.sin(0.5 * phase), -math.cos(0.5 * phase)))
+        for name in LIMB_NAMES:
+            a, b = limbs[name]
+            ax, ay, az = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+            n = math.sqrt(ax * ax + ay * ay + az * az)
+            out.append((np.array([(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2]),
+                        _quat_z_to((ax / n, ay / n, az / n))))
+        out.append((np.array(world(0.0, 0.0, 0.92 * s)), q_body))
         return out
 
     # ------------------------------------------------------------------ pybullet
@@ -181,8 +215,9 @@ class Operator:
         """Move every part to its place at time ``t``."""
         if self._bullet is None:
             raise ScenarioError(f"operator {self.name}: update() before build()")
+        p, cid = self._bullet.p, self._bullet.cid
         for body, (pos, q) in zip(self.bodies, self.placements(t), strict=True):
-            self._bullet.call("resetBasePositionAndOrientation", body, pos.tolist(), q)
+            p.resetBasePositionAndOrientation(body, pos.tolist(), q, physicsClientId=cid)
 
     def pose(self, t: float) -> Array:
         """Ground-truth pose (4×4): torso centre, x forward, z up."""

@@ -32,7 +32,6 @@ is written only when read (:meth:`Plant.closest_distances`, a render through
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -42,11 +41,18 @@ from hri_tools.robot import URDF_PATH, RobotModel, load_robot
 from hri_tools.sim._bullet import Bullet, quiet
 from hri_tools.sim.errors import CommandError, SimError
 from hri_tools.sim.plant_kernels import _advance, _limit, _step_chain
+from hri_tools.sim.truth_distance import (
+    CompiledDistances,
+    Distances,
+    bullet_distances,
+    robot_primitives,
+)
 
 Array = NDArray[np.float64]
 
 MODES = ("inner_loop", "kinematic")
 DYNAMICS = ("pybullet", "analytic")
+DISTANCE_METHODS = ("compiled", "pybullet")
 
 
 class StepInfo(NamedTuple):
@@ -76,25 +82,6 @@ class ClosedFormStep(NamedTuple):
     dt: float
     alpha: float
     kinematic: bool
-
-
-@dataclass(frozen=True)
-class Distances:
-    """Ground-truth distances (m) from each robot link with collision geometry
-    to each obstacle, ``d[i, k]`` (negative when penetrating, ``inf`` beyond the
-    query range), with the closest points in the base frame."""
-
-    links: tuple[str, ...]
-    obstacles: tuple[str, ...]
-    d: Array
-    on_robot: Array
-    on_obstacle: Array
-
-    def minimum(self) -> Array:
-        """Per obstacle: the distance to the nearest link."""
-        if self.d.size == 0:
-            return np.full(len(self.obstacles), np.inf)
-        return self.d.min(axis=0)
 
 
 class Plant:
@@ -143,8 +130,10 @@ class Plant:
         p, cid = self.bullet.p, self.bullet.cid
         self._p, self._cid = p, cid
         urdf = self.model.config.urdf or str(URDF_PATH)
-        with quiet():
-            self.body = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
+        self.urdf = str(urdf)
+        with quiet():  # cylinders as Bullet's cylinders, not as convex hulls of them
+            self.body = p.loadURDF(self.urdf, useFixedBase=True,
+                                   flags=p.URDF_USE_IMPLICIT_CYLINDER, physicsClientId=cid)
         if self.body < 0:  # pragma: no cover
             raise SimError(f"pybullet could not load {urdf}")
         p.setGravity(0, 0, -9.81, physicsClientId=cid)
@@ -157,6 +146,7 @@ class Plant:
         p.setJointMotorControlArray(self.body, self._idx, p.VELOCITY_CONTROL,
                                     forces=[0.0] * self.model.n, physicsClientId=cid)
         self._obstacles: list[tuple[str, list[int]]] = []
+        self._truth: CompiledDistances | None = None
         self._q = np.zeros(self.model.n)
         self._qdot = np.zeros(self.model.n)
         self.steps = 0
@@ -196,6 +186,8 @@ class Plant:
     def add_obstacle(self, name: str, bodies: list[int]) -> None:
         """Register pybullet bodies forming obstacle ``name`` (for :meth:`closest_distances`)."""
         self._obstacles.append((name, list(bodies)))
+        if self._truth is not None:
+            self._truth.set_obstacles(self._obstacles)
 
     @property
     def obstacle_names(self) -> tuple[str, ...]:
@@ -370,30 +362,54 @@ class Plant:
         self.steps += int(steps)
 
     # ------------------------------------------------------------------ distances
-    def closest_distances(self, max_distance: float = 5.0) -> Distances:
-        """Distance from every colliding robot link to every registered obstacle
-        (pybullet ``getClosestPoints`` on the collision geometry)."""
-        self.sync()
-        p, cid = self._p, self._cid
+    def closest_distances(self, max_distance: float = 5.0, *, method: str = "compiled"
+                          ) -> Distances:
+        """Distance (m) from every colliding robot link to every registered obstacle
+        within ``max_distance`` (m), closest points in the base frame.
+
+        ``method``: ``"compiled"`` (default), exact between the collision primitives
+        in one compiled call (:mod:`hri_tools.sim.truth_distance`; pybullet for the
+        pairs it leaves to it: overlapping cores, other shapes); ``"pybullet"``, the
+        reference: ``getClosestPoints`` on every link × obstacle body."""
+        if method not in DISTANCE_METHODS:
+            raise CommandError(f"distance method {method!r} is not one of "
+                               f"{', '.join(DISTANCE_METHODS)}")
         links = self.collision_links
-        row = {self.link_index[n]: i for i, n in enumerate(links)}
         K = len(self._obstacles)
-        d = np.full((len(links), K), np.inf)
-        pa = np.full((len(links), K, 3), np.nan)
-        pb = np.full((len(links), K, 3), np.nan)
-        for k, (_, bodies) in enumerate(self._obstacles):
-            best: dict[int, tuple] = {}
-            for body in bodies:
-                for c in p.getClosestPoints(self.body, body, max_distance, physicsClientId=cid):
-                    i = row.get(c[3])
-                    if i is not None and (i not in best or c[8] < best[i][8]):
-                        best[i] = c
-            if best:
-                rows = list(best)
-                d[rows, k] = [best[i][8] for i in rows]
-                pa[rows, k] = [best[i][5] for i in rows]
-                pb[rows, k] = [best[i][6] for i in rows]
+        if method == "pybullet":
+            d = np.full((len(links), K), np.inf)
+            pa = np.full((len(links), K, 3), np.nan)
+            pb = np.full((len(links), K, 3), np.nan)
+            for k in range(K):
+                self._bullet_distances(k, None, max_distance, d, pa, pb)
+            return Distances(links, self.obstacle_names, d, pa, pb)
+        self.sync()  # not read here (the model's FK is), but kept the same for pybullet's users
+        truth = self._compiled()
+        d, pa, pb, overlap = truth.query(self.model.link_pose_array(self._q), max_distance)
+        for k in range(K):
+            if k in truth.unsupported:
+                self._bullet_distances(k, None, max_distance, d, pa, pb)
+            elif overlap[:, k].any():
+                self._bullet_distances(k, np.flatnonzero(overlap[:, k]), max_distance, d, pa,
+                                       pb)
         return Distances(links, self.obstacle_names, d, pa, pb)
+
+    def _compiled(self) -> CompiledDistances:
+        """The compiled ground truth, built on first use."""
+        if self._truth is None:
+            robot = robot_primitives(self.urdf, self.collision_links, self.model.tree_links)
+            self._truth = CompiledDistances(bullet=self.bullet, robot=robot,
+                                            rows=len(self.collision_links))
+            self._truth.set_obstacles(self._obstacles)
+        return self._truth
+
+    def _bullet_distances(self, k: int, rows: NDArray[np.intp] | None, max_distance: float,
+                          d: Array, pa: Array, pb: Array) -> None:
+        """:func:`~hri_tools.sim.truth_distance.bullet_distances` for obstacle ``k``."""
+        self.sync()
+        bullet_distances(self.bullet, body=self.body, link_index=self.link_index,
+                         links=self.collision_links, obstacle_bodies=self._obstacles[k][1],
+                         rows=rows, max_distance=max_distance, column=k, d=d, pa=pa, pb=pb)
 
     def close(self) -> None:
         """Shut the physics server down."""

@@ -29,9 +29,11 @@ from foxglove.websocket import (
 
 from hri_tools.errors import InputError
 
-#: How long a player waits after the first subscription for the client's others (s):
-#: the Foxglove app subscribes panel by panel within a few milliseconds.
+#: How long a player waits after a client's latest subscription for its others (s): the
+#: Foxglove app subscribes panel by panel within a few milliseconds (each new one
+#: restarts the wait, up to :data:`SETTLE_MAX_S` after the first, for a loaded machine).
 SETTLE_S = 0.3
+SETTLE_MAX_S = 3.0
 
 Control = Callable[[PlaybackControlRequest], PlaybackState | None]
 
@@ -80,6 +82,7 @@ class ViewServer:
         self._first = threading.Event()
         self._topics: set[str] = set()
         self._new: set[str] = set()
+        self._last_subscription = 0.0
         caps = [Capability.Time]
         if time_range is not None:
             caps.append(Capability.PlaybackControl)
@@ -129,6 +132,7 @@ class ViewServer:
         with self._lock:
             self._topics.add(topic)
             self._new.add(topic)
+            self._last_subscription = time.monotonic()
         self._first.set()
 
     def new_subscriptions(self) -> set[str]:
@@ -139,16 +143,22 @@ class ViewServer:
 
     def wait_for_subscriber(self, stop: threading.Event | None = None,
                             timeout: float | None = None) -> bool:
-        """Block until a client subscribes to a topic (then :data:`SETTLE_S` more, for
-        its other subscriptions), ``stop`` is set, or ``timeout`` (s) passes; True
-        when a client subscribed."""
+        """Block until a client subscribes to a topic (then until :data:`SETTLE_S`
+        passes without another subscription, at most :data:`SETTLE_MAX_S`), ``stop``
+        is set, or ``timeout`` (s) passes; True when a client subscribed."""
         deadline = None if timeout is None else time.monotonic() + timeout
         while not self._first.wait(0.05):
             if (stop is not None and stop.is_set()) or \
                     (deadline is not None and time.monotonic() > deadline):
                 return False
-        time.sleep(SETTLE_S)
-        return True
+        settled = time.monotonic() + SETTLE_MAX_S
+        while True:
+            with self._lock:
+                quiet_until = self._last_subscription + SETTLE_S
+            now = time.monotonic()
+            if now >= quiet_until or now >= settled:
+                return True
+            time.sleep(min(quiet_until, settled) - now)
 
     def broadcast_time(self, t_ns: int) -> None:
         """Tell the clients the current (log) time, ns."""

@@ -1,5 +1,5 @@
 """The CLI benchmark runs in smoke mode: its tables hold measured numbers whose ratios
-are the ones the columns claim."""
+are the ones the columns claim, for the start-up rows, the main job and the long log."""
 
 from __future__ import annotations
 
@@ -12,12 +12,14 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _rows(text: str) -> dict[str, list[float]]:
-    """Table rows ``| label | number | ... |`` → label: numbers."""
+    """Table rows ``| label | number | ... |`` → label: numbers (an empty cell: NaN)."""
     rows = {}
     for line in text.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) > 1 and all(re.fullmatch(r"-?\d+(\.\d+)?", c) for c in cells[1:]):
-            rows[cells[0]] = [float(c) for c in cells[1:]]
+        nums = cells[1:]
+        if len(cells) > 1 and all(re.fullmatch(r"-?\d+(\.\d+)?|", c) for c in nums) \
+                and any(nums):
+            rows[cells[0]] = [float(c) if c else float("nan") for c in nums]
     return rows
 
 
@@ -28,14 +30,23 @@ def test_bench_cli_smoke():
     rows = _rows(r.stdout)
     peer = rows['python -c "import click" (peer)']
     for label in ("hri --version", "TAB: hri re<TAB>", "hri info fixtures/static_obstacles.mcap",
-                  "hri replay ... --compare -o DIR (whole command)"):
-        wall, _, cpu, _ = rows[label]
+                  "hri replay ... --compare -o DIR (whole command)",
+                  "hri replay LOG -o DIR (whole command)"):
+        wall, _, cpu, *_ = rows[label]
         assert wall > 0 and cpu > 0, label
     for label in ("hri --version", "TAB: hri re<TAB>"):
         wall, ratio, _, _ = rows[label]
         assert abs(ratio - wall / peer[0]) <= 0.06 + 0.02 * ratio, label
-    # the whole command includes its loops' work, so it cannot take less CPU than them
-    loops = rows["two replay loops, in-process (peer)"]
-    command = rows["hri replay ... --compare -o DIR (whole command)"]
-    assert command[2] > 0.5 * loops[2]
+    # a command includes its loops' work, so it cannot take less CPU than them; the
+    # loops it reports are its own (clouds kept, kernels loaded): not faster either
+    for loops, command in (("two replay loops, in-process (peer)",
+                            "hri replay ... --compare -o DIR (whole command)"),
+                           ("its replay loop, in-process (peer)",
+                            "hri replay LOG -o DIR (whole command)")):
+        lw, _, lc, _, _ = rows[loops]
+        cw, ratio, cc, _, own = rows[command]
+        assert cc > 0.5 * lc and own > 0.5 * lw, command
+        # the times are printed to 0.01 s, the ratio from the unrounded ones
+        assert abs(ratio - cw / lw) <= 0.01 + ratio * (0.006 / lw + 0.006 / cw), command
+    assert "a 0.5 s log (exp3, closed loop), end to end" in r.stdout
     assert "| first run after set-up |" not in r.stdout  # full mode only (minutes)

@@ -143,6 +143,12 @@ def _grey(stamp: int, rgb: np.ndarray) -> np.ndarray:
     return np.repeat(g, 3, axis=2)
 
 
+def _first_second(topic: str, stamp: int) -> bool:
+    """Images of the first second only (30 of 271: a log refused for what every frame
+    lacks is refused as well on fewer frames)."""
+    return stamp < S
+
+
 # the calibration scenario holds its first pose for 0.3 s, moves for 0.4 s, then pauses
 # 0.3 s at the second pose (hri_tools/sim/scenarios/calibration.yaml)
 BAD = {
@@ -151,9 +157,11 @@ BAD = {
     "nearly_collinear": (dict(keep_image=lambda t, s: s <= 0.3 * S or 0.7 * S <= s <= 1.0 * S),
                          "nearly collinear (condition number"),
     "no_rgb": (dict(drop=(sch.RGB_TOPIC, sch.RGB_INFO_TOPIC)), "no RGB topic"),
-    "never_detected": (dict(edit_rgb=_grey), "never detected"),
-    "joints_off_stamps": (dict(joint_shift_ns=20 * S), "no joint state on /joint_states"),
-    "no_joints": (dict(drop=(sch.JOINT_STATES_TOPIC,)), "no topic /joint_states"),
+    "never_detected": (dict(edit_rgb=_grey, keep_image=_first_second), "never detected"),
+    "joints_off_stamps": (dict(joint_shift_ns=20 * S, keep_image=_first_second),
+                          "no joint state on /joint_states"),
+    "no_joints": (dict(drop=(sch.JOINT_STATES_TOPIC,), keep_image=_first_second),
+                  "no topic /joint_states"),
 }
 
 

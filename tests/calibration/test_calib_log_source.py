@@ -90,18 +90,27 @@ def test_joint_states_are_interpolated_to_the_image_stamps(fixture_obs):
 
 
 def test_rejections_are_counted(tmp_path):
-    """Frames without joint states or without a depth image are rejected and counted."""
+    """Frames without joint states or without a depth image are rejected and counted
+    (on the images of 0-3 s and of 4-6 s, which hold both kinds and usable frames)."""
+    S = 1_000_000_000
     stamps = image_stamps()
-    no_depth = set(stamps[(stamps >= 1_000_000_000) & (stamps < 2_000_000_000)].tolist())
+    kept = stamps[stamps < 3 * S]
+    no_depth = set(stamps[(stamps >= 1 * S) & (stamps < 2 * S)].tolist())
     src = derive(tmp_path / "gaps.mcap",
-                 keep_image=lambda t, s: not (t == sch.DEPTH_TOPIC and s in no_depth))
+                 keep_image=lambda t, s: s < 3 * S and not (t == sch.DEPTH_TOPIC
+                                                            and s in no_depth))
     lo = observations_from_log(src, ROBOT, LogOptions(depth_sync_ns=1_000_000))
+    assert lo.frames == len(kept)
     assert lo.rejections == {"no_depth_frame": len(no_depth)}
-    assert lo.usable == len(stamps) - len(no_depth)
+    assert lo.usable == len(kept) - len(no_depth)
     # joint states shifted by 5 s: frames before 5 s have none
-    src2 = derive(tmp_path / "late.mcap", joint_shift_ns=5_000_000_000)
+    kept2 = stamps[(stamps >= 4 * S) & (stamps < 6 * S)]
+    src2 = derive(tmp_path / "late.mcap", joint_shift_ns=5 * S,
+                  keep_image=lambda t, s: 4 * S <= s < 6 * S)
     lo2 = observations_from_log(src2, ROBOT, LogOptions(depth_from="area"))
-    assert lo2.rejections == {"no_joint_state": int(np.sum(stamps < 5_000_000_000 - 20_000_000))}
+    late = int(np.sum(kept2 < 5 * S - 20_000_000))
+    assert 0 < late < len(kept2) and lo2.frames == len(kept2)
+    assert lo2.rejections == {"no_joint_state": late}
     assert lo2.depth_from == "area"
 
 
@@ -137,17 +146,24 @@ def test_wrong_logged_detections_robust_within_1cm(tmp_path):
 
 
 def test_images_preferred_unless_detections_asked_for(tmp_path):
+    """A log with both RGB images and detections (its first 40 frames: the images of the
+    detected frames only)."""
     with LogReader(FIXTURE) as r:
         dets = [(f.stamp_ns, detect_target(f.array)) for f, _ in
                 zip(r.images(sch.RGB_TOPIC), range(40), strict=False)]
+    detected = {int(s) for s, _ in dets}
 
     def extra(w):
         for k, (s, d) in enumerate(dets):
             u = d.u + (25.0 if k % 4 == 0 else 0.0)  # every 4th off the target
             w.write_target_observation(int(s), u, d.v, d.area)
 
-    path = derive(tmp_path / "both.mcap", extra=extra)
-    assert observations_from_log(path, ROBOT).kind == "images"
+    def first_40(topic: str, stamp: int) -> bool:
+        return stamp in detected
+
+    path = derive(tmp_path / "both.mcap", extra=extra, keep_image=first_40)
+    images = observations_from_log(path, ROBOT)
+    assert images.kind == "images" and images.frames == 40
     lo = observations_from_log(path, ROBOT, LogOptions(use_detections=True))
     assert lo.kind == "detections" and lo.frames == 40
     assert lo.depth_from == "depth"  # no logged positions, a depth image is logged
@@ -155,5 +171,5 @@ def test_images_preferred_unless_detections_asked_for(tmp_path):
     assert lo.usable == 30 and sum(lo.rejections.values()) == 10
     assert set(lo.rejections) <= {"depth_mismatch", "no_depth"}
     with pytest.raises(Exception, match="no detections topic"):
-        observations_from_log(derive(tmp_path / "none.mcap"), ROBOT,
+        observations_from_log(derive(tmp_path / "none.mcap", keep_image=first_40), ROBOT,
                               LogOptions(use_detections=True))

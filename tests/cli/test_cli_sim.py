@@ -26,7 +26,9 @@ def test_scenarios_json_and_table(hri_cli):
     assert code == 0 and "sim6" in out
 
 
-def test_record_json_is_clean_and_the_log_is_written(tmp_path):
+def test_record_json_is_clean_and_the_log_is_written(tmp_path, hri_cli):
+    """The real console script once (its stdout is the process's, where pybullet
+    writes too); the text summary in-process."""
     out = tmp_path / "s.mcap"
     r = run("record", "--scenario", "sim5", "-o", str(out), "--duration", "0.2", "--seed", "3",
             "--json")
@@ -35,10 +37,10 @@ def test_record_json_is_clean_and_the_log_is_written(tmp_path):
     assert data["frames"] == 7 and data["seed"] == 3 and data["resolution"] == "320x240"
     with LogReader(out) as lr:
         assert lr.hri_metadata["scenario"] == "sim5"
-    r = run("record", "--scenario", "sim5", "-o", str(tmp_path / "t.mcap"), "--duration", "0.1",
-            "--no-rgb")
-    assert r.returncode == 0, r.stderr
-    assert "wrote" in r.stdout and "4 camera frames" in r.stdout
+    code, stdout, err = hri_cli("record", "--scenario", "sim5", "-o", tmp_path / "t.mcap",
+                                "--duration", "0.1", "--no-rgb")
+    assert code == 0, err
+    assert "wrote" in stdout and "4 camera frames" in stdout
 
 
 def test_record_errors_are_one_line_exit_2(tmp_path, hri_cli):

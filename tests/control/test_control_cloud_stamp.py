@@ -22,8 +22,8 @@ def _run(f_of_k, stamp_of_k, n):
     f_prev, rates, stamp, first = np.zeros(3), np.zeros((2, 3)), np.zeros(1), np.ones(2, bool)
     out, held = np.zeros((n, 3)), np.zeros((n, 2, 3))
     for k in range(n):
-        frame_rate(np.asarray(f_of_k(k), float), k * DT, DT, stamp_of_k(k), f_prev, rates,
-                   stamp, first, out[k])
+        frame_rate(np.asarray(f_of_k(k), float), DT, stamp_of_k(k), f_prev, rates, stamp,
+                   first, out[k])
         held[k] = rates
     return out, held
 

@@ -27,7 +27,7 @@ def _rates(f_of_t, stamps, n):
     state = _rate_state()
     out = np.zeros((n, 3))
     for k in range(n):
-        frame_rate(f_of_t(k), k * DT, DT, stamps[k], *state, out[k])
+        frame_rate(f_of_t(k), DT, stamps[k], *state, out[k])
     return out
 
 

@@ -1,6 +1,6 @@
-"""``hri calibrate`` with the topic options: the calibration fixture under RealSense
-topic names gives the same extrinsics as the fixture itself; the RGB options are
-calibrate's only; calibration's depth is read as the filter reads it."""
+"""``hri calibrate`` with the topic options: the calibration fixture (its first
+seconds) under RealSense topic names gives the same extrinsics as under its own; the
+RGB options are calibrate's only; calibration's depth is read as the filter reads it."""
 
 from __future__ import annotations
 
@@ -18,12 +18,51 @@ RENAME = {"/camera/rgb/image_raw": "/camera/color/image_raw",
           "/joint_states": "/arm/joint_states"}
 
 
+#: The calibration fixture's first seconds (about 60 of its 271 observations).
+WINDOW_S = 2.0
+
+
+def _first_seconds(src: Path, dst: Path, seconds: float) -> Path:
+    """A copy of log ``src`` with its messages of the first ``seconds`` (log time)
+    and all its metadata (plain mcap library)."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with open(src, "rb") as f_in, open(dst, "wb") as f_out:
+        reader = make_reader(f_in)
+        t0 = reader.get_summary().statistics.message_start_time
+        w = Writer(f_out)
+        w.start(profile="ros2", library="test")
+        for md in reader.iter_metadata():
+            w.add_metadata(md.name, md.metadata)
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, msg in reader.iter_messages(
+                ending_before=t0 + int(seconds * 1e9), log_time_order=True):
+            if schema.id not in schemas:
+                schemas[schema.id] = w.register_schema(schema.name, schema.encoding,
+                                                       schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = w.register_channel(channel.topic,
+                                                          channel.message_encoding,
+                                                          schemas[schema.id])
+            w.add_message(channels[channel.id], msg.log_time, msg.data, msg.publish_time)
+        w.finish()
+    return dst
+
+
 def test_calibrate_reads_renamed_topics(hri_cli, tmp_path) -> None:
+    """On the fixture's first :data:`WINDOW_S` s (each calibration costs about its
+    length; the claim does not need all of it): the copy under RealSense names, read
+    through the topic options, gives the same observations and extrinsics as the
+    copy under the default names; without the options the default names are missing
+    (the error names the option), and ``--rgb-info-topic`` is used."""
+    source = _first_seconds(FIXTURE, tmp_path / "calibration_start.mcap", WINDOW_S)
     renamed = tmp_path / "realsense_names.mcap"
     maps = [a for old, new in RENAME.items() for a in ("--map", f"{old}={new}")]
-    code, _, err = hri_cli("convert", FIXTURE, renamed, *maps)
+    code, _, err = hri_cli("convert", source, renamed, *maps)
     assert code == 0, err
-    code, out, err = hri_cli("calibrate", FIXTURE, "--json")
+    code, out, err = hri_cli("calibrate", source, "--json")
     assert code == 0, err
     want = json.loads(out)
     code, _, err = hri_cli("calibrate", renamed, "--json")  # the default names: not there

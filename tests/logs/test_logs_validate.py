@@ -164,11 +164,19 @@ def test_bad_value_refused_by_filter_replay_doctor(case: str, bad_logs: dict[str
         line = _one_line(err)
         assert code == 2 and str(path) in line and pattern in line, line
         assert not (tmp_path / "r").exists()
-    report = doctor(path)
+    # the report the command computes (one doctor run serves both checks)
+    reports = []
+
+    def recording(*args, **kwargs):  # type: ignore[no-untyped-def]
+        reports.append(doctor(*args, **kwargs))
+        return reports[-1]
+
+    monkeypatch.setattr("hri_tools.logs.doctor.doctor", recording)
+    code, _, err = _run(["doctor", str(path)], monkeypatch, capsys)
+    [report] = reports
     values = next(c for c in report.checks if c.name == "values")
     assert report.failed and values.status == "failed" and topic in values.detail, values
     assert pattern in values.detail
-    code, _, err = _run(["doctor", str(path)], monkeypatch, capsys)
     line = _one_line(err)  # exit 2 as the other commands: the values are bad input
     assert code == 2 and "values" in line and pattern in line and str(path) in line
     assert path.read_bytes() == before  # inputs never modified

@@ -83,6 +83,35 @@ def test_the_figure_is_written(dirs, tmp_path):
     assert path.name == "differences.png" and path.read_bytes()[:4] == b"\x89PNG"
 
 
+def test_nothing_in_the_figure_is_clipped(dirs, tmp_path, monkeypatch):
+    """On its fixed margins, drawn at the PNG resolution, every axes with its tick
+    labels (the headline names), labels and title, and the figure title lie inside
+    the figure."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from hri_tools.plotting import PNG_DPI
+    from hri_tools.replay import figure_style as fs
+
+    drawn = []
+    save = fs.save
+    monkeypatch.setattr(fs, "save", lambda fig, *a, **k: (drawn.append(fig), save(fig, *a, **k))[1])
+    result, da, db = compare_runs(*dirs)
+    plot_differences(result, da, db, tmp_path)
+    [fig] = drawn
+    assert fig.get_layout_engine() is None
+    fig.set_dpi(PNG_DPI)
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    with fs.style():
+        fig.draw(renderer)
+    box = fig.bbox
+    parts = [*fig.axes, *(t for t in fig.texts if t.get_text())]
+    assert len(fig.axes) == 3 * len(result.pairs)
+    for part in parts:
+        e = part.get_tightbbox(renderer)
+        assert e.x0 >= box.x0 - 1 and e.x1 <= box.x1 + 1 and e.y0 >= box.y0 - 1 \
+            and e.y1 <= box.y1 + 1, (part, e, box)
+
+
 def _copy(src: Path, dst: Path) -> Path:
     shutil.copytree(src, dst)
     return dst
@@ -168,3 +197,13 @@ def test_an_overflowing_ratio_is_null_with_a_reason(dirs, tmp_path):
     assert f.difference == pytest.approx(1e300) and f.ratio is None
     assert "not a finite number" in f.ratio_null_reason
     json.dumps(result.to_dict(), allow_nan=False)
+
+
+def test_a_long_folder_is_named_by_its_last_components():
+    from hri_tools.replay.compare_runs import TITLE_CHARS, _shown
+
+    long = "/" + "/".join(f"folder{k:02d}" for k in range(20)) + "/exp1_ellipsoids"
+    got = _shown(long)
+    assert len(got) <= TITLE_CHARS and got.startswith("…/") and long.endswith(got[1:])
+    assert _shown("out/e1") == "out/e1"
+    assert _shown("/" + "x" * 200) == "…/" + "x" * 200  # at least the last component

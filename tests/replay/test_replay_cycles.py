@@ -30,11 +30,14 @@ def _same_runs(a, b) -> None:
 @pytest.mark.parametrize(("log", "options", "event"), [
     ("exp3_closed_loop.mcap", {"end": 6.0}, "switches"),  # circle, the §3.4 switch
     ("exp3_closed_loop.mcap", {"end": 3.0, "avoidance": False}, "switches"),
-    ("exp2_closed_loop.mcap", {}, "waypoints"),  # waypoints reached
+    ("exp2_closed_loop.mcap", {"end": 4.0}, "waypoints"),  # two waypoints reached by 4 s
     ("exp1_closed_loop.mcap", {"end": 4.0}, ""),  # regulation
     ("exp1_closed_loop.mcap", {"end": 4.0, "task": "circle"}, "switches"),
 ])
 def test_compiled_cycles_equal_the_python_cycles(log, options, event, monkeypatch) -> None:
+    """Bit for bit, on a window of each log that holds its event: the §3.4 switches
+    (exp3, exp1 with a circle), the waypoint advances (exp2: the first two, by 4 s) and
+    plain regulation (exp1); the Python cycles cost 0.2 ms each."""
     opt = ReplayOptions(**options)
     python = replay_log(FIXTURES / log, options=opt, compiled=False)
     ran = []
@@ -51,6 +54,8 @@ def test_compiled_cycles_equal_the_python_cycles(log, options, event, monkeypatc
     assert sum(ran) > 0.9 * len(compiled.q)  # most cycles did run compiled
     if event:
         assert len(getattr(compiled, event)) > 0  # the events went through Python
+    if event == "waypoints":
+        assert len(compiled.waypoints) >= 2  # one advance after another, not only the first
 
 
 def test_compiled_cycles_stop_where_python_stops() -> None:

@@ -341,3 +341,59 @@ def test_a_capsule_outline_lies_at_its_radius_from_the_axis():
     assert np.allclose(d, r, atol=1e-12)
     circle = capsule_outline(a, a, r)
     assert np.allclose(np.linalg.norm(circle - a, axis=1), r)
+
+
+def test_decimate_keeps_every_pixel_column_s_extremes():
+    """Against a brute-force pass over the columns: each column keeps its minimum and
+    maximum (NaN left out, a column of NaNs a gap), its first and last sample; a curve
+    with few samples per column is left as it is."""
+    rng = np.random.default_rng(3)
+    x = np.arange(30_000) / 500.0
+    y = np.sin(40 * x) + rng.normal(0, 0.1, x.size)
+    y[1000:1500] = np.nan
+    y[5000] = np.nan
+    columns = 700
+    xd, yd = fs.decimate(x, y, columns)
+    assert len(xd) < 4 * columns and np.all(np.diff(xd) > 0)
+    assert np.isin(xd, x).all() and np.array_equal(yd, y[np.searchsorted(x, xd)],
+                                                   equal_nan=True)
+    col = np.minimum(((x - x[0]) / (x[-1] - x[0]) * columns).astype(int), columns - 1)
+    col_d = col[np.searchsorted(x, xd)]
+    for c in range(columns):
+        got, want = yd[col_d == c], y[col == c]
+        assert x[col == c][0] in xd[col_d == c] and x[col == c][-1] in xd[col_d == c]
+        if np.isnan(want).all():
+            assert np.isnan(got).all()
+        else:
+            assert np.nanmin(got) == np.nanmin(want) and np.nanmax(got) == np.nanmax(want)
+    short = x[:2000], y[:2000]
+    assert all(np.array_equal(a, b, equal_nan=True)
+               for a, b in zip(fs.decimate(*short, columns), short, strict=True))
+
+
+def test_every_text_lies_inside_its_figure(figs, sim_figs):
+    """On the fixed margins nothing is clipped: drawn at the PNG resolution, every
+    axes with its tick labels, axis labels, title and legend, the figure's title and
+    its legend lie inside the figure. Each figure kind is drawn once, in its layout
+    with the most text: the replay's for two runs (a single run's figures have the
+    same panels less the difference panel, and fewer legend entries) and the
+    simulation's."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from hri_tools.plotting import PNG_DPI
+
+    for group in (figs, sim_figs):
+        for name, fig in group.items():
+            fs.fit_columns(fig)  # as fs.save does
+            fig.set_dpi(PNG_DPI)
+            renderer = FigureCanvasAgg(fig).get_renderer()
+            with fs.style():
+                fig.draw(renderer)
+            box = fig.bbox
+            parts = [(f"axes {ax.get_ylabel()!r} {ax.get_title('left')!r}", ax)
+                     for ax in fig.axes] + [("legend", leg) for leg in fig.legends]
+            parts += [(t.get_text(), t) for t in fig.texts if t.get_text()]
+            for what, artist in parts:
+                e = artist.get_tightbbox(renderer)
+                assert e.x0 >= box.x0 - 1 and e.x1 <= box.x1 + 1 and e.y0 >= box.y0 - 1 \
+                    and e.y1 <= box.y1 + 1, (name, what, e, box)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -12,12 +11,8 @@ from hri_tools.replay.metrics import (
     STALL_ERROR,
     STALL_TIME,
     local_minima,
-    replay_metrics,
     stall_error,
 )
-from hri_tools.replay.run import ReplayOptions, replay_log
-
-FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
 
 
 def test_a_stall_short_of_the_reference_with_the_obstacle_beyond_is_a_local_minimum():
@@ -54,19 +49,8 @@ def test_the_stall_error_follows_the_gains_so_a_stiff_balance_is_still_detected(
     assert math.isclose(ep["error_m"], 0.0015)
 
 
-def test_exp2_operator_between_the_arm_and_a_waypoint_makes_a_local_minimum():
-    """Exp. 2: the raised hand stalls the arm short of the last corner (with
-    avoidance); the corner is reached after the hand is withdrawn; without
-    avoidance there is no balance point."""
-    log = FIXTURES / "exp2_closed_loop.mcap"
-    a = replay_metrics(replay_log(log, options=ReplayOptions(ground_truth=False)))
-    b = replay_metrics(replay_log(log, options=ReplayOptions(avoidance=False,
-                                                             ground_truth=False)))
-    assert a["local_minima"] and sum(e["duration_s"] for e in a["local_minima"]) > 2.0
-    assert a["waypoints"]["reached"] == 4 and a["local_minimum_count"] == len(a["local_minima"])
-    assert a["waypoints"]["times_s"][-1] > a["local_minima"][-1]["end_s"]  # resumed after
-    assert b["local_minima"] == []
-    assert b["waypoints"]["times_s"][-1] < a["local_minima"][-1]["end_s"]
+# Exp. 2's local minimum on the fixture: tests/replay/test_replay_experiments.py (it
+# shares that file's replays of exp2)
 
 
 def _run(eta: float, t_near: float, *, wp_end: float | None = 10.0, stop: str = "",

@@ -3,7 +3,8 @@ decoder and rosbags (not our reader): the URDF on ``/robot_description`` (latche
 and its links are the TF tree's frames, each with one parent; the tree composes to
 pybullet's FK of the logged joint states; the clouds are in the tree; ``--compare`` writes
 both runs; ``hri_msgs/msg/ControlStatus`` parses with rosbags and holds the records; the
-shipped layout names topics and fields the file has."""
+shipped layout names topics and fields the file has; the robot's points are kept for it
+only and written unsorted, the same rows as the sorted grid."""
 
 from __future__ import annotations
 
@@ -286,3 +287,31 @@ def test_layout_of_another_chain_has_its_joints():
     assert urdf == ["a/", "b/", "c/"]
     with pytest.raises(ValueError, match="distinct"):
         layout_json(("a", "a"))
+
+
+def test_the_robot_s_points_are_kept_for_replay_mcap_only(runs):
+    """``keep_removed`` False keeps the obstacle clouds (the snapshot's) and computes no
+    robot points; by default they follow ``keep_clouds``, one per processed frame."""
+    log = ROOT / "fixtures" / "exp1_closed_loop.mcap"
+    run = replay_log(log, Config(), ReplayOptions(end=0.5), keep_clouds=True,
+                     keep_removed=False)
+    assert len(run.obstacle_clouds) == len(run.frames.t) > 0 and run.removed_clouds == []
+    first = runs[0][1]
+    assert len(first.removed_clouds) == len(first.frames.t)
+    assert sum(len(c) for c in first.removed_clouds) > 0
+
+
+@pytest.mark.parametrize("voxel", [0.02, 0.1])  # a grid sorted by key / indexed directly
+def test_unordered_voxel_rows_are_the_sorted_ones(voxel):
+    """The robot's points are written unsorted (``ordered=False``): the same rows as the
+    sorted grid (open3d's, tests/replay/test_replay_perception.py), in an order that
+    depends only on the input."""
+    from hri_tools.replay.perception import voxel_downsample
+
+    rng = np.random.default_rng(7)
+    pts = np.concatenate([rng.uniform(-1.5, 2.0, (4000, 3)),
+                          rng.normal([0.5, 0.2, 1.0], 0.03, (3000, 3))])
+    got = voxel_downsample(pts, voxel, ordered=False)
+    want = voxel_downsample(pts, voxel)
+    np.testing.assert_array_equal(got[np.lexsort((got[:, 2], got[:, 1], got[:, 0]))], want)
+    np.testing.assert_array_equal(voxel_downsample(pts.copy(), voxel, ordered=False), got)

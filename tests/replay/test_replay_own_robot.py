@@ -32,6 +32,9 @@ def _spheres() -> list[dict]:
     raise AssertionError("no hri metadata")
 
 
+BULLET_MESH_MARGIN_M = 0.001  # Bullet's default collision margin of a mesh hull (m)
+
+
 class PandaWorld:
     """The Panda of pybullet_data and one sphere, in a DIRECT client of its own."""
 
@@ -101,9 +104,11 @@ def test_avoidance_keeps_the_panda_farther_from_the_sphere(runs, world):
     moved = np.abs(runs[True].q - runs[True].q[0]).max()
     assert moved > 0.1  # rad: the arm gave way
     assert np.abs(runs[False].q - runs[False].q[0]).max() < 1e-9  # regulation at rest
-    for av, d in ((True, with_av), (False, without)):  # the replay's own ground truth
+    # the replay's own ground truth: the exact distance to the convex hulls of the Panda's
+    # meshes, which Bullet inflates by its 1 mm collision margin (docs/simulation.md)
+    for av, d in ((True, with_av), (False, without)):
         assert runs[av].truth_min_robot.size
-        assert abs(float(runs[av].truth_min_robot.min()) - d) < 1e-3
+        assert abs(float(runs[av].truth_min_robot.min()) - (d + BULLET_MESH_MARGIN_M)) < 1e-4
     assert runs[True].task == {"type": "regulation", "control": "position",
                                "avoidance": ["links", "ee"]}  # the profile's task section
 

@@ -43,26 +43,33 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def test_outputs_are_byte_identical(closed_loop_log, tmp_path):
+@pytest.fixture(scope="module")
+def outputs(closed_loop_log, tmp_path_factory) -> list[Path]:
+    """Two output folders of the same default job (figures and replay.mcap), built
+    once for the tests that only read them."""
     outs = []
     for k in range(2):
-        d = tmp_path / f"run{k}"
+        d = tmp_path_factory.mktemp(f"run{k}")
         run_job(ReplayJob(str(closed_loop_log), str(d), Config(), ReplayOptions()))
         outs.append(d)
+    return outs
+
+
+def test_outputs_are_byte_identical(outputs):
+    first, second = outputs
     for name in ("metrics.json", "replay.mcap", "distances.png", "errors.png"):
-        assert _digest(outs[0] / name) == _digest(outs[1] / name), name
-    m = json.loads((outs[0] / "metrics.json").read_text())
+        assert _digest(first / name) == _digest(second / name), name
+    m = json.loads((first / "metrics.json").read_text())
     assert m["config_digest"] == Config().digest()
     assert m["versions"]["hri"]
-    meta = LogReader(outs[0] / "replay.mcap").hri_metadata
+    meta = LogReader(first / "replay.mcap").hri_metadata
     assert meta["config_digest"] == Config().digest()
     assert json.loads(meta["versions"]) == m["versions"]
 
 
-def test_replay_mcap_has_the_replayed_robot_and_clouds(closed_loop_log, tmp_path):
-    run_job(ReplayJob(str(closed_loop_log), str(tmp_path), Config(), ReplayOptions(),
-                      figures=False))
-    r = LogReader(tmp_path / "replay.mcap")
+def test_replay_mcap_has_the_replayed_robot_and_clouds(outputs):
+    """The default job's replay.mcap (the first of :func:`outputs`)."""
+    r = LogReader(outputs[0] / "replay.mcap")
     for topic in ("/joint_states", "/tf", "/tf_static", "/replay/obstacles", "/replay/removed",
                   "/replay/ee_path", "/replay/ee_pose", "/replay/reference_pose"):
         assert topic in r.topics, topic

@@ -1,15 +1,19 @@
-"""Robots from pybullet_data with their fitted shapes (fitted once per session), the
-robot loaded in pybullet at a configuration, and an in-process ``hri`` runner."""
+"""Robots from pybullet_data with their fitted shapes (fitted once per run, shared by
+the xdist workers), the robot loaded in pybullet at a configuration, and an in-process
+``hri`` runner."""
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pybullet_data
 import pytest
+
+if TYPE_CHECKING:
+    from hri_tools.sim.urdf_log import BulletRobot
 
 ROBOTS = {"panda": "franka_panda/panda.urdf", "iiwa": "kuka_iiwa/model.urdf",
           "xarm6": "xarm/xarm6_robot.urdf"}
@@ -24,20 +28,47 @@ def robot_urdf(name: str) -> str:
 
 
 @pytest.fixture(scope="session")
-def fitted():
-    """name → (URDF path, RobotDescription, RobotFit), fitted on first use."""
+def fitted(tmp_path_factory):
+    """name → (URDF path, RobotDescription, RobotFit), fitted on first use. Under
+    pytest-xdist the workers share each fit through a pickle in this run's temporary
+    folder: the first worker to need a robot fits it (under a lock), the others load
+    its fit instead of repeating it (the three robot files may run on three workers)."""
     from hri_tools.robot import load_urdf
-    from hri_tools.robot.shape_fit import fit_robot
 
+    shared = (tmp_path_factory.getbasetemp().parent / "robot_fits"
+              if os.environ.get("PYTEST_XDIST_WORKER") else None)
     cache: dict[str, tuple] = {}
 
     def get(name: str) -> tuple:
         if name not in cache:
             path = robot_urdf(name)
-            cache[name] = (path, load_urdf(path), fit_robot(path))
+            cache[name] = (path, load_urdf(path), _fit(path, name, shared))
         return cache[name]
 
     return get
+
+
+def _fit(path: str, name: str, shared: Path | None):
+    """``fit_robot(path)`` (its defaults), or the fit another worker pickled into
+    ``shared`` (one file per robot, written whole: temp + rename, under a lock)."""
+    import fcntl
+    import pickle
+
+    from hri_tools.robot.shape_fit import fit_robot
+
+    if shared is None:
+        return fit_robot(path)
+    shared.mkdir(exist_ok=True)
+    done = shared / f"{name}.pickle"
+    with open(shared / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if done.exists():
+            return pickle.loads(done.read_bytes())
+        fit = fit_robot(path)
+        partial = done.with_suffix(".partial")
+        partial.write_bytes(pickle.dumps(fit))
+        partial.replace(done)
+        return fit
 
 
 @pytest.fixture()
@@ -55,46 +86,18 @@ def hri(capsys):
     return call
 
 
-@dataclass
-class BulletRobot:
-    """A URDF loaded in pybullet (fixed base) with its joints set to ``q``: ``b`` the
-    client, ``body`` its id, ``index`` joint and child-link names → pybullet index."""
-
-    b: Any
-    body: int
-    index: dict[str, int]
-
-    def frame(self, link: str) -> np.ndarray:
-        """The URDF frame of ``link`` (4×4, world) as pybullet places it."""
-        from hri_tools.geometry.transforms import homogeneous
-
-        st = self.b.call("getLinkState", self.body, self.index[link],
-                         computeForwardKinematics=True)
-        return homogeneous(np.array(self.b.p.getMatrixFromQuaternion(st[5])).reshape(3, 3),
-                           st[4])
-
-
 @pytest.fixture(scope="module")
 def bullet_robot():
-    """``load(path, model, q) → BulletRobot``; the clients are closed after the module."""
-    from hri_tools.sim._bullet import Bullet, quiet
+    """``load(path, model, q) →`` :class:`hri_tools.sim.urdf_log.BulletRobot` (the
+    library's, as ``scripts/own_robot_logs.py`` loads it); closed after the module."""
+    from hri_tools.sim.urdf_log import load_bullet_robot
 
-    clients = []
+    robots: list[BulletRobot] = []
 
     def load(path: str, model, q: np.ndarray) -> BulletRobot:
-        b = Bullet()
-        clients.append(b)
-        with quiet():
-            body = b.call("loadURDF", path, useFixedBase=True)
-        index = {}
-        for i in range(b.call("getNumJoints", body)):
-            info = b.call("getJointInfo", body, i)
-            index[info[1].decode()] = i
-            index[info[12].decode()] = i
-        for n, v in zip(model.joint_names, q, strict=True):
-            b.call("resetJointState", body, index[n], float(v))
-        return BulletRobot(b, body, index)
+        robots.append(load_bullet_robot(path, model, q))
+        return robots[-1]
 
     yield load
-    for b in clients:
-        b.close()
+    for r in robots:
+        r.close()

@@ -16,37 +16,13 @@ from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
 from hri_tools.robot import load_robot
 from hri_tools.robot.profile import profile_dict
+from hri_tools.sim.urdf_log import place_sphere, random_configuration
 
 RADIUS = 0.08  # obstacle sphere (m)
 GAP = (0.03, 0.05)  # distance from the obstacle's surface to the robot's true geometry (m)
 W, H = 320, 240
 CONFIGURATIONS = (3, 4)  # seeds of the random configurations, two views each
 CAMERA = PinholeCamera(W, H, 280.0, 280.0, 159.5, 119.5)
-
-
-def _place_obstacle(sim, start: np.ndarray) -> tuple[int, np.ndarray, float]:
-    """A sphere (collision and visual) moved outwards from ``start`` (world) along
-    rays until pybullet's closest points put it ``GAP`` from the robot's collision
-    geometry: (body id, centre, gap)."""
-    b = sim.b
-    col = b.call("createCollisionShape", b.p.GEOM_SPHERE, radius=RADIUS)
-    vis = b.call("createVisualShape", b.p.GEOM_SPHERE, radius=RADIUS)
-    ob = b.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=col,
-                baseVisualShapeIndex=vis, basePosition=[5.0, 5.0, 5.0])
-    for ang in np.linspace(0, 2 * np.pi, 16, endpoint=False):
-        for elev in (0.0, 0.5, -0.5):
-            ray = np.array([np.cos(ang) * np.cos(elev), np.sin(ang) * np.cos(elev),
-                            np.sin(elev)])
-            for dist in np.arange(0.05, 0.6, 0.005):
-                c = start + dist * ray
-                b.call("resetBasePositionAndOrientation", ob, c.tolist(), [0, 0, 0, 1])
-                pts = b.call("getClosestPoints", sim.body, ob, 0.2)
-                gap = min((p[8] for p in pts), default=np.inf)
-                if gap >= GAP[0]:
-                    if gap <= GAP[1] and c[2] > RADIUS:
-                        return ob, c, float(gap)
-                    break
-    raise AssertionError("no place for the obstacle at the wanted gap")
 
 
 @pytest.fixture(scope="module")
@@ -74,17 +50,16 @@ def _measure(name: str, seed: int, fitted, bullet_robot) -> tuple:
     path, desc, fit = fitted(name)
     c = cfg.from_dict({"robot": profile_dict(fit, desc)})
     model = load_robot(c.robot)
-    q = np.random.default_rng(seed).uniform(np.maximum(model.lower, -2),
-                                            np.minimum(model.upper, 2))
+    q = random_configuration(model, seed=seed, bound=2.0)
     sim = bullet_robot(path, model, q)
-    b, body = sim.b, sim.body
+    b, body = sim.bullet, sim.body
     tip_name = model.chain(model.chain_names[0]).tip
     T_wr = sim.frame(tip_name) @ invert(model.link_poses(q)[tip_name])
     filters = {m: RobotFilter(model, m, 5, table=c.robot.segments, reach_margin=None,
                               min_range=0.1, max_range=10.0, cylinder_caps=True)
                for m in METHODS}
     tip = model.link_poses(q)[c.robot.target_link]
-    ob, _, gap = _place_obstacle(sim, (T_wr @ tip)[:3, 3])
+    ob, _, gap = place_sphere(sim, start_w=(T_wr @ tip)[:3, 3], radius=RADIUS, gap=GAP)
     totals = {m: np.zeros(4) for m in METHODS}
     same = dict.fromkeys(METHODS, True)
     for view in range(2):
@@ -209,26 +184,48 @@ def test_padded_fitted_segment_grows_all_round_as_coverage_says(method):
             assert held == expect, (method, k, need[k], p)
 
 
-def test_compare_on_a_recorded_log_meets_the_bar(tmp_path, hri):
+def test_compare_on_a_recorded_log_meets_the_bar(tmp_path, hri, fitted, capsys):
     """docs/own-robot.md's ``--compare`` path, end to end on the xArm 6: the script
     records the profile and the log (the sphere 3-5 cm from the arm), then ``hri filter
     --config --compare --json``: each method removes ≥ 99 % of the arm's pixels and
     ≤ 0.5 % of the sphere's, with the brute force's labels; the script's output
-    repeats byte for byte."""
+    repeats byte for byte. The script runs once as a process (its command line, its
+    own fit) and once in this process, at the same time, handed the session's fit of
+    the same URDF (``fit_robot`` with its defaults, as the script calls it): the two
+    outputs still come from two fits in two interpreters."""
+    import importlib.util
     import json
     import subprocess
     import sys
     from pathlib import Path
 
     script = Path(__file__).resolve().parents[2] / "scripts" / "own_robot_logs.py"
-    outs = []
-    for k in range(2):
-        d = tmp_path / str(k)
-        run = subprocess.run([sys.executable, str(script), str(d), "--robots", "xarm6"],
-                             capture_output=True, text=True, timeout=600)
-        assert run.returncode == 0, run.stderr
-        assert "obstacle gap 3." in run.stdout or "obstacle gap 4." in run.stdout, run.stdout
-        outs.append(d)
+    outs = [tmp_path / str(k) for k in range(2)]
+    spec = importlib.util.spec_from_file_location("own_robot_logs", script)
+    assert spec is not None and spec.loader is not None
+    own = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(own)
+    path, _, fit = fitted("xarm6")
+    proc = subprocess.Popen([sys.executable, str(script), str(outs[0]), "--robots", "xarm6"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def session_fit(urdf: str):
+        assert urdf == path, urdf
+        return fit
+
+    own.fit_robot = session_fit
+    capsys.readouterr()
+    try:
+        assert own.main([str(outs[1]), "--robots", "xarm6"]) == 0
+        proc_out, proc_err = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, proc_err
+    stdouts = [proc_out, capsys.readouterr().out]
+    for text in stdouts:
+        assert "obstacle gap 3." in text or "obstacle gap 4." in text, text
     for name in ("xarm6.yaml", "xarm6.mcap"):
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes()
     code, out, err = hri("filter", outs[0] / "xarm6.mcap", "--config", outs[0] / "xarm6.yaml",

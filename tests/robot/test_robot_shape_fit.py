@@ -191,8 +191,11 @@ def test_mesh_package_path_scale_and_visual_fallback(tmp_path):
 
 
 def test_output_is_deterministic(fitted, tmp_path):
-    """Two ``hri robot shapes -o`` processes, run side by side, write the same bytes,
-    equal to the profile written from this process's own fit."""
+    """An ``hri robot shapes -o --json`` process (the command's one real subprocess
+    test) writes the same bytes as the profile written from this process's own fit of
+    the same URDF: two fits in two interpreters agree byte for byte. (It ran two
+    processes side by side and compared each with this fit: the second repeated the
+    same comparison at the cost of a second start-up and fit.)"""
     import json
     import subprocess
     import sys
@@ -202,19 +205,15 @@ def test_output_is_deterministic(fitted, tmp_path):
 
     path, desc, fit = fitted("xarm6")
     hri_exe = Path(sys.executable).with_name("hri")
-    outs = [tmp_path / f"xarm{k}.yaml" for k in (1, 2)]
-    procs = [subprocess.Popen([str(hri_exe), "robot", "shapes", path, "-o", str(o), "--json"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for o in outs]
-    results = [p.communicate(timeout=600) for p in procs]
-    for p, (_, err) in zip(procs, results, strict=True):
-        assert p.returncode == 0, err
-    data = json.loads(results[0][0])
+    out = tmp_path / "xarm.yaml"
+    run = subprocess.run([str(hri_exe), "robot", "shapes", path, "-o", str(out), "--json"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    data = json.loads(run.stdout)
     assert [row["link"] for row in data["links"]] == [lf.link for lf in fit.links]
     assert all(row["coverage"] >= 0.995 for row in data["links"])
-    first = outs[0].read_bytes()
-    assert first == outs[1].read_bytes()
-    assert first == profile_yaml(fit, desc, "hri robot shapes xarm6_robot.urdf").encode()
+    assert out.read_bytes() == profile_yaml(fit, desc,
+                                            "hri robot shapes xarm6_robot.urdf").encode()
 
 
 def _segments(hri, urdf, *options) -> list[dict]:

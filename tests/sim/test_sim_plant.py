@@ -104,6 +104,9 @@ def test_pybullet_state_is_written_when_read(robot, q0, mode, dynamics):
     assert np.abs(in_pybullet() - plant.q()).max() > 0.01  # not written yet
     d = plant.closest_distances()
     np.testing.assert_array_equal(in_pybullet(), plant.q())
+    d_ref = plant.closest_distances(method="pybullet")
+    # the same state: equal but for Bullet's rounded edges (tests/sim/test_sim_truth_distance.py)
+    assert np.all((d_ref.d - d.d >= -1e-6) & (d_ref.d - d.d <= 0.0015))
     fresh = Plant("inner_loop")
     fresh.reset(plant.q())
     other = make_body(fresh.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
@@ -167,6 +170,8 @@ def test_bad_commands_are_one_line_errors(q0):
         plant.reset(np.r_[4.0, np.zeros(14)])
     with pytest.raises(CommandError, match="not one of"):
         Plant("dynamic")
+    with pytest.raises(CommandError, match="distance method 'gjk' is not one of"):
+        plant.closest_distances(method="gjk")
     with pytest.raises(CommandError, match="dynamics 'bullet' is not one of"):
         Plant("inner_loop", dynamics="bullet")
     with pytest.raises(CommandError, match="gain"):
