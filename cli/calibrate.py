@@ -201,23 +201,12 @@ def _load_log(log: str, c: cfg.Config, opt: LogOptions, as_json: bool) -> LogObs
             progress=lambda done, total: bar.update(task, completed=done, total=total))
 
 
-def _depth_lens_note(log: str, lo: LogObservations, opt: LogOptions) -> str | None:
-    """When the target's depth was read from the depth image and some of its camera's
-    pixels have no undistorted ray (read as no reading), the library's note, printed
-    as ``hri filter`` and ``hri replay`` print it (one line on stderr); else None."""
-    if lo.depth_from != "depth":
-        return None
-    from hri_tools.geometry import lens_note
-    from hri_tools.logs import LogReader
-    from hri_tools.logs import schemas as sch
-
-    info = opt.depth_info_topic or sch.camera_info_topic(opt.depth_topic)
-    with LogReader(log) as r:
-        note = lens_note(r.camera_info(info).camera, opt.depth_topic)
-    if note:
-        err_console.print(f"hri: warning: {log}: {note}", markup=False, highlight=False,
-                          soft_wrap=True)
-    return note
+def _print_lens_note(log: str, lo: LogObservations) -> None:
+    """The library's lens note (pixels of the depth camera without a ray, when the depth
+    image was read), one line on stderr as ``hri filter`` and ``hri replay`` print it."""
+    if lo.lens_note:
+        err_console.print(f"hri: warning: {log}: {lo.lens_note}", markup=False,
+                          highlight=False, soft_wrap=True)
 
 
 @click.command()
@@ -319,7 +308,6 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
         reference = AreaReference(reference_area, reference_depth)
         area_model = "printed"
     lo: LogObservations | None = None
-    lens: str | None = None
     T_cd = ext_mod.t_cd_from_offset(c.sensor.t_cd)
     if log:
         tp = topics_from_config(c.topics).overridden(**topics)
@@ -333,7 +321,7 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
                          t_cd=tuple(c.sensor.t_cd), rgb_camera=_camera(c.sensor.rgb),
                          noise=_noise(c))
         lo = _load_log(log, c, opt, as_json)
-        lens = _depth_lens_note(log, lo, opt)
+        _print_lens_note(log, lo)
         obs, T_cd = lo.observations, lo.T_cd
     else:
         if depth_from is not None:
@@ -371,8 +359,8 @@ def calibrate(log: str | None, protocol_name: str | None, trials: int, seed: int
     d = report.result_dict(sol, ext, obs)
     if lo is not None:
         d["log"] = report.log_dict(lo)
-        if lens:
-            d["log"]["warnings"].append(lens)
+        if lo.lens_note:
+            d["log"]["warnings"].append(lo.lens_note)
         d["ground_truth"] = None if chosen is None else report.truth_dict(chosen, rows)
     if output:
         d["output"] = output

@@ -43,6 +43,7 @@ from hri_tools.calibration.observations import Observations
 from hri_tools.frames.extrinsics import static_pose
 from hri_tools.frames.topics import topics_of_type
 from hri_tools.geometry.camera import PinholeCamera
+from hri_tools.geometry.distortion import lens_note
 from hri_tools.geometry.transforms import invert
 from hri_tools.logs import DEFAULT_TOLERANCE_NS, LogReader
 from hri_tools.logs import schemas as sch
@@ -101,7 +102,10 @@ class Truth:
 class LogObservations:
     """What a log gave: the usable ``observations`` (positions by ``depth_from``),
     the frame count and rejections per reason, the detections (u, v, area) of the
-    usable frames, the cameras, T_cd and the ground truth, each with its source."""
+    usable frames, the cameras, T_cd and the ground truth, each with its source;
+    ``lens_note``: when the depth image was read and some of its camera's pixels have
+    no undistorted ray (read as no reading), the one-line note of
+    :func:`hri_tools.geometry.lens_note` (else None)."""
 
     observations: Observations
     kind: str
@@ -120,6 +124,7 @@ class LogObservations:
     radius: float
     reference: AreaReference | None = None
     warnings: tuple[str, ...] = ()
+    lens_note: str | None = None
 
     @property
     def usable(self) -> int:
@@ -273,6 +278,7 @@ def observations_from_log(path: str | Path, robot: RobotModel, options: LogOptio
     opt = options or LogOptions()
     p = Path(path)
     warnings: list[str] = []
+    lens: str | None = None
     with LogReader(p) as r:
         kind, topic = _kind(r, opt)
         what = "RGB frames" if kind == "images" else "logged detections"
@@ -313,6 +319,7 @@ def observations_from_log(path: str | Path, robot: RobotModel, options: LogOptio
         if depth_from == "depth":
             dcam = r.camera_info(opt.depth_info_topic
                                  or sch.camera_info_topic(opt.depth_topic)).camera
+            lens = lens_note(dcam, opt.depth_topic)
             nm = opt.noise
             done = n_rgb if kind == "images" else 0
             p_cam, sigma = depth_fixes(r, opt.depth_topic, dcam, camera, T_cd, table,
@@ -343,4 +350,5 @@ def observations_from_log(path: str | Path, robot: RobotModel, options: LogOptio
         obs = Observations(p_base, pc, cov, stamps, labels, str(p), uva)
     return LogObservations(obs, kind, topic, depth_from, opt.area_model, len(table),
                            table.counts(), uva, camera, camera_source, T_cd, t_cd_source,
-                           truth, opt.noise, opt.radius, opt.reference, tuple(warnings))
+                           truth, opt.noise, opt.radius, opt.reference, tuple(warnings),
+                           lens)
