@@ -7,7 +7,7 @@ Per robot, into DIR: ``ROBOT.yaml``, the profile that ``hri robot shapes URDF -o
 writes (defaults); ``ROBOT.mcap``, 2 s of the robot held at a random configuration
 (seeded; joints within their limits and ±2 rad) with a sphere of radius 0.08 m held
 3-5 cm from the robot's true geometry near the tool (pybullet's closest points to
-its collision shapes: :func:`hri_tools.sim.urdf_log.place_sphere`, as
+its collision shapes: :func:`hri_tools.sim.placement.place_sphere`, as
 ``tests/robot/test_robot_shape_filter.py`` places its obstacle), seen
 by the Kinect (320 × 240, 15 Hz, exact depth to the mm or ``--noise``) from 1.6 m,
 recorded by :func:`hri_tools.sim.urdf_log.record_urdf_log`. Then:
@@ -32,13 +32,11 @@ from hri_tools.geometry.transforms import invert
 from hri_tools.robot import load_robot, load_urdf
 from hri_tools.robot.profile import checked_profile_yaml
 from hri_tools.robot.shape_fit import fit_robot
+from hri_tools.sim.placement import load_bullet_robot, place_sphere, random_configuration
 from hri_tools.sim.urdf_log import (
     CameraSpec,
     SphereObstacle,
     UrdfLogError,
-    load_bullet_robot,
-    place_sphere,
-    random_configuration,
     record_urdf_log,
 )
 
@@ -54,7 +52,7 @@ class ScriptError(Exception):
 
 def place_obstacle(urdf: str, model, q: np.ndarray, target_link: str) -> tuple[np.ndarray, float]:
     """Centre (base frame, m) of a sphere of :data:`RADIUS` placed :data:`GAP` from
-    the robot at ``q`` by :func:`hri_tools.sim.urdf_log.place_sphere`, moved out from
+    the robot at ``q`` by :func:`hri_tools.sim.placement.place_sphere`, moved out from
     the ``target_link`` origin, and that gap (m)."""
     robot = load_bullet_robot(urdf, model, q)
     try:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import signal
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,24 +12,16 @@ import pytest
 from hri_tools import kernel_cache
 from hri_tools.robot import RobotModel, load_robot
 
+_HERE = str(Path(__file__).resolve().parent)
+if _HERE not in sys.path:  # for the helper modules beside this file (mcap_copy)
+    sys.path.insert(0, _HERE)
+
 _SESSION_SIGNALS = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
 
 # numba's cache, shared by the test workers and the commands they start, saves and loads
 # under a lock (hri_tools.kernel_cache; importing hri_tools installs it when numba loads)
 kernel_cache.install()
-
-
-def pytest_addoption(parser, pluginmanager):
-    """Without pytest-xdist (``-p no:xdist``), accept and ignore the ``-n``/``--dist``
-    of pyproject's addopts: the suite then runs serially (docs/testing.md)."""
-    if not pluginmanager.has_plugin("xdist"):
-        group = parser.getgroup("xdist (not loaded)")
-        # _addoption: pytest keeps lowercase short options for plugins; -n is xdist's
-        group._addoption("-n", "--numprocesses", dest="numprocesses", default=None,
-                         help="ignored: pytest-xdist is not loaded")
-        group.addoption("--dist", dest="dist", default="no",
-                        help="ignored: pytest-xdist is not loaded")
 
 
 @pytest.fixture(autouse=True)

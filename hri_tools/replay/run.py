@@ -203,9 +203,12 @@ def _plant(reader: LogReader, model: RobotModel, mode: str, dynamics: str, with_
             return scene, scene.plant
     if with_truth:  # a log of hri_tools.sim.urdf_log: its spheres, from the metadata
         from hri_tools.sim.obstacles import WorldSpec
-        from hri_tools.sim.urdf_log import point_obstacles, spheres_from_metadata
+        from hri_tools.sim.urdf_log import UrdfLogError, point_obstacles, spheres_from_metadata
 
-        spheres = spheres_from_metadata(meta)
+        try:
+            spheres = spheres_from_metadata(meta)
+        except UrdfLogError as exc:
+            raise ReplayError(f"{reader.path}: {exc}") from None
         if spheres:
             scene = Scene(point_obstacles(spheres), world=WorldSpec(floor=False), mode=mode,
                           model=model, noise=False, rgb=False, dynamics=dynamics)

@@ -37,7 +37,7 @@ from hri_tools.sim.scene import Scene
 Array = NDArray[np.float64]
 
 RATE_HZ = 500.0
-TRUTH_EVERY = 25  # ground-truth (pybullet) distances every 25 cycles: 20 Hz
+TRUTH_EVERY = 25  # ground-truth distances every 25 cycles: 20 Hz
 
 #: ``hri simulate --plant`` → (Plant mode, Plant dynamics)
 PLANTS: dict[str, tuple[str, str]] = {

@@ -41,12 +41,7 @@ from hri_tools.robot import URDF_PATH, RobotModel, load_robot
 from hri_tools.sim._bullet import Bullet, quiet
 from hri_tools.sim.errors import CommandError, SimError
 from hri_tools.sim.plant_kernels import _advance, _limit, _step_chain
-from hri_tools.sim.truth_distance import (
-    CompiledDistances,
-    Distances,
-    bullet_distances,
-    robot_primitives,
-)
+from hri_tools.sim.truth_distance import CompiledDistances, Distances, robot_primitives
 
 Array = NDArray[np.float64]
 
@@ -374,42 +369,21 @@ class Plant:
         if method not in DISTANCE_METHODS:
             raise CommandError(f"distance method {method!r} is not one of "
                                f"{', '.join(DISTANCE_METHODS)}")
-        links = self.collision_links
-        K = len(self._obstacles)
-        if method == "pybullet":
-            d = np.full((len(links), K), np.inf)
-            pa = np.full((len(links), K, 3), np.nan)
-            pb = np.full((len(links), K, 3), np.nan)
-            for k in range(K):
-                self._bullet_distances(k, None, max_distance, d, pa, pb)
-            return Distances(links, self.obstacle_names, d, pa, pb)
-        self.sync()  # not read here (the model's FK is), but kept the same for pybullet's users
+        self.sync()  # pybullet's copy: read by the reference and the pairs left to it
         truth = self._compiled()
-        d, pa, pb, overlap = truth.query(self.model.link_pose_array(self._q), max_distance)
-        for k in range(K):
-            if k in truth.unsupported:
-                self._bullet_distances(k, None, max_distance, d, pa, pb)
-            elif overlap[:, k].any():
-                self._bullet_distances(k, np.flatnonzero(overlap[:, k]), max_distance, d, pa,
-                                       pb)
-        return Distances(links, self.obstacle_names, d, pa, pb)
+        if method == "pybullet":
+            return truth.reference(max_distance)
+        return truth.closest(self.model.link_pose_array(self._q), max_distance)
 
     def _compiled(self) -> CompiledDistances:
         """The compiled ground truth, built on first use."""
         if self._truth is None:
             robot = robot_primitives(self.urdf, self.collision_links, self.model.tree_links)
-            self._truth = CompiledDistances(bullet=self.bullet, robot=robot,
-                                            rows=len(self.collision_links))
+            self._truth = CompiledDistances(bullet=self.bullet, robot=robot, body=self.body,
+                                            link_index=self.link_index,
+                                            links=self.collision_links)
             self._truth.set_obstacles(self._obstacles)
         return self._truth
-
-    def _bullet_distances(self, k: int, rows: NDArray[np.intp] | None, max_distance: float,
-                          d: Array, pa: Array, pb: Array) -> None:
-        """:func:`~hri_tools.sim.truth_distance.bullet_distances` for obstacle ``k``."""
-        self.sync()
-        bullet_distances(self.bullet, body=self.body, link_index=self.link_index,
-                         links=self.collision_links, obstacle_bodies=self._obstacles[k][1],
-                         rows=rows, max_distance=max_distance, column=k, d=d, pa=pa, pb=pb)
 
     def close(self) -> None:
         """Shut the physics server down."""

@@ -220,13 +220,24 @@ def obstacle_primitive(shape: tuple) -> tuple[int, Array, float] | None:
 class CompiledDistances:
     """The compiled ground truth of one plant: the robot's primitives (``robot``, owner
     = row of ``Distances.links``, ``rows`` of them) and the obstacles registered by
-    :meth:`set_obstacles` (pybullet bodies of ``bullet``), queried by :meth:`query`."""
+    :meth:`set_obstacles` (pybullet bodies of ``bullet``), queried by :meth:`query`;
+    :meth:`closest` completes a query with pybullet where it leaves pairs to it, and
+    :meth:`reference` is pybullet's alone. ``body`` the robot's pybullet body,
+    ``link_index`` link name → pybullet link index, ``links`` the colliding links (the
+    rows)."""
 
-    def __init__(self, *, bullet: Bullet, robot: Primitives, rows: int) -> None:
+    def __init__(self, *, bullet: Bullet, robot: Primitives, body: int,
+                 link_index: dict[str, int], links: tuple[str, ...]) -> None:
+        self._bullet = bullet
         self._p = bullet.p
         self._cid = bullet.cid
         self.robot = robot
-        self.rows = rows
+        self.body = body
+        self.link_index = link_index
+        self.links = links
+        self.rows = len(links)
+        self._obstacle_bodies: list[list[int]] = []
+        self._names: tuple[str, ...] = ()
         self.obstacles: Primitives | None = None
         self.bodies: list[int] = []
         self.n_obstacles = 0
@@ -237,6 +248,8 @@ class CompiledDistances:
         """Read the collision shapes of every obstacle's bodies (owner: the obstacle's
         index; frame: the body's index in :attr:`bodies`)."""
         p, cid = self._p, self._cid
+        self._obstacle_bodies = [list(b) for _, b in obstacles]
+        self._names = tuple(n for n, _ in obstacles)
         rows: list[tuple[int, Array, float, Array, int, int, Array | None]] = []
         self.bodies = []
         unsupported = []
@@ -283,3 +296,32 @@ class CompiledDistances:
             r.verts, r.start, r.count, r.bound, o.kind, o.params, o.radius, o.local, o.owner,
             o.frame, o.bound, float(max_distance), d, pa, pb, overlap)
         return d, pa, pb, overlap
+
+    def _pybullet(self, k: int, rows: NDArray[np.intp] | None, max_distance: float,
+                d: Array, pa: Array, pb: Array) -> None:
+        bullet_distances(self._bullet, body=self.body, link_index=self.link_index,
+                         links=self.links, obstacle_bodies=self._obstacle_bodies[k],
+                         rows=rows, max_distance=max_distance, column=k, d=d, pa=pa, pb=pb)
+
+    def closest(self, link_poses: Array, max_distance: float) -> Distances:
+        """:meth:`query`, with pybullet's distance for the pairs it leaves: every link
+        to an obstacle of another shape, and a link whose core overlaps an obstacle's
+        (pybullet's copy of the scene must be current)."""
+        d, pa, pb, overlap = self.query(link_poses, max_distance)
+        for k in range(self.n_obstacles):
+            if k in self.unsupported:
+                self._pybullet(k, None, max_distance, d, pa, pb)
+            elif overlap[:, k].any():
+                self._pybullet(k, np.flatnonzero(overlap[:, k]), max_distance, d, pa, pb)
+        return Distances(self.links, self._names, d, pa, pb)
+
+    def reference(self, max_distance: float) -> Distances:
+        """pybullet's ``getClosestPoints`` on every link × obstacle body (the scene as
+        pybullet has it)."""
+        shape = (self.rows, len(self._obstacle_bodies))
+        d = np.full(shape, np.inf)
+        pa = np.full((*shape, 3), np.nan)
+        pb = np.full((*shape, 3), np.nan)
+        for k in range(shape[1]):
+            self._pybullet(k, None, max_distance, d, pa, pb)
+        return Distances(self.links, self._names, d, pa, pb)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap_copy import copy_log
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURE = ROOT / "fixtures" / "calibration.mcap"
@@ -22,42 +23,13 @@ RENAME = {"/camera/rgb/image_raw": "/camera/color/image_raw",
 WINDOW_S = 2.0
 
 
-def _first_seconds(src: Path, dst: Path, seconds: float) -> Path:
-    """A copy of log ``src`` with its messages of the first ``seconds`` (log time)
-    and all its metadata (plain mcap library)."""
-    from mcap.reader import make_reader
-    from mcap.writer import Writer
-
-    with open(src, "rb") as f_in, open(dst, "wb") as f_out:
-        reader = make_reader(f_in)
-        t0 = reader.get_summary().statistics.message_start_time
-        w = Writer(f_out)
-        w.start(profile="ros2", library="test")
-        for md in reader.iter_metadata():
-            w.add_metadata(md.name, md.metadata)
-        schemas: dict[int, int] = {}
-        channels: dict[int, int] = {}
-        for schema, channel, msg in reader.iter_messages(
-                ending_before=t0 + int(seconds * 1e9), log_time_order=True):
-            if schema.id not in schemas:
-                schemas[schema.id] = w.register_schema(schema.name, schema.encoding,
-                                                       schema.data)
-            if channel.id not in channels:
-                channels[channel.id] = w.register_channel(channel.topic,
-                                                          channel.message_encoding,
-                                                          schemas[schema.id])
-            w.add_message(channels[channel.id], msg.log_time, msg.data, msg.publish_time)
-        w.finish()
-    return dst
-
-
 def test_calibrate_reads_renamed_topics(hri_cli, tmp_path) -> None:
     """On the fixture's first :data:`WINDOW_S` s (each calibration costs about its
     length; the claim does not need all of it): the copy under RealSense names, read
     through the topic options, gives the same observations and extrinsics as the
     copy under the default names; without the options the default names are missing
     (the error names the option), and ``--rgb-info-topic`` is used."""
-    source = _first_seconds(FIXTURE, tmp_path / "calibration_start.mcap", WINDOW_S)
+    source = copy_log(FIXTURE, tmp_path / "calibration_start.mcap", first_s=WINDOW_S)
     renamed = tmp_path / "realsense_names.mcap"
     maps = [a for old, new in RENAME.items() for a in ("--map", f"{old}={new}")]
     code, _, err = hri_cli("convert", source, renamed, *maps)

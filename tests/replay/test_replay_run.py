@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap_copy import copy_log
 
 from hri_tools.config import Config
 from hri_tools.logs import LogReader
@@ -99,41 +100,13 @@ def test_jobs_and_dask_give_the_serial_results(closed_loop_log, circle_log, tmp_
         [r["runs"] for r in dasked]
 
 
-def _copy_without(src: Path, dst: Path, drop: set[str]) -> Path:
-    """A copy of log ``src`` without the topics in ``drop`` (plain mcap library)."""
-    from mcap.reader import make_reader
-    from mcap.writer import Writer
-
-    with open(src, "rb") as f_in, open(dst, "wb") as f_out:
-        reader = make_reader(f_in)
-        w = Writer(f_out)
-        w.start(profile="ros2", library="test")
-        for md in reader.iter_metadata():
-            w.add_metadata(md.name, md.metadata)
-        schemas: dict[int, int] = {}
-        channels: dict[int, int] = {}
-        for schema, channel, msg in reader.iter_messages():
-            if channel.topic in drop:
-                continue
-            if schema.id not in schemas:
-                schemas[schema.id] = w.register_schema(schema.name, schema.encoding,
-                                                       schema.data)
-            if channel.id not in channels:
-                channels[channel.id] = w.register_channel(channel.topic,
-                                                          channel.message_encoding,
-                                                          schemas[schema.id])
-            w.add_message(channels[channel.id], msg.log_time, msg.data, msg.publish_time)
-        w.finish()
-    return dst
-
-
 @pytest.mark.parametrize(("drop", "message"), [
     ({"/camera/depth/image_raw", "/camera/depth/camera_info"}, "no /camera/depth/image_raw"),
     ({"/joint_states"}, "no /joint_states"),
     ({"/tf_static", "/ground_truth/camera_pose"}, "no extrinsics"),
 ])
 def test_bad_logs_one_line_exit_2(closed_loop_log, tmp_path, drop, message, in_process):
-    bad = _copy_without(closed_loop_log, tmp_path / "bad.mcap", drop)
+    bad = copy_log(closed_loop_log, tmp_path / "bad.mcap", drop=drop)
     r = in_process("replay", str(bad), "-o", str(tmp_path / "out"))
     assert r.returncode == 2, r.stderr
     assert message in r.stderr and "Traceback" not in r.stderr

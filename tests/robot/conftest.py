@@ -13,7 +13,7 @@ import pybullet_data
 import pytest
 
 if TYPE_CHECKING:
-    from hri_tools.sim.urdf_log import BulletRobot
+    from hri_tools.sim.placement import BulletRobot
 
 ROBOTS = {"panda": "franka_panda/panda.urdf", "iiwa": "kuka_iiwa/model.urdf",
           "xarm6": "xarm/xarm6_robot.urdf"}
@@ -88,9 +88,9 @@ def hri(capsys):
 
 @pytest.fixture(scope="module")
 def bullet_robot():
-    """``load(path, model, q) →`` :class:`hri_tools.sim.urdf_log.BulletRobot` (the
+    """``load(path, model, q) →`` :class:`hri_tools.sim.placement.BulletRobot` (the
     library's, as ``scripts/own_robot_logs.py`` loads it); closed after the module."""
-    from hri_tools.sim.urdf_log import load_bullet_robot
+    from hri_tools.sim.placement import load_bullet_robot
 
     robots: list[BulletRobot] = []
 

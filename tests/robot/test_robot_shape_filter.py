@@ -16,7 +16,7 @@ from hri_tools.geometry.camera import PinholeCamera
 from hri_tools.geometry.transforms import invert
 from hri_tools.robot import load_robot
 from hri_tools.robot.profile import profile_dict
-from hri_tools.sim.urdf_log import place_sphere, random_configuration
+from hri_tools.sim.placement import place_sphere, random_configuration
 
 RADIUS = 0.08  # obstacle sphere (m)
 GAP = (0.03, 0.05)  # distance from the obstacle's surface to the robot's true geometry (m)

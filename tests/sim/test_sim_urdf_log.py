@@ -157,3 +157,20 @@ def test_bad_arguments_name_the_field(panda, tmp_path, kw, field, message):
         _record(panda, tmp_path / "x.mcap", **kw)
     assert err.value.field == field and isinstance(err.value, ScenarioError)
     assert not (tmp_path / "x.mcap").exists()
+
+
+@pytest.mark.parametrize(("spheres", "field"), [
+    ("not json", "metadata.spheres"),
+    ('[{"start": [0, 0, 1], "velocity": [0, 0, 0], "name": "b"}]', "metadata.spheres"),
+    ('[{"start": [0, 0, 1], "velocity": [0, 0, 0], "radius": NaN, "name": "b"}]',
+     "metadata.spheres: obstacles[0].radius"),
+    ('[{"start": [0, "inf", 1], "velocity": [0, 0, 0], "radius": 0.1, "name": "b"}]',
+     "metadata.spheres: obstacles[0].start"),
+])
+def test_unreadable_or_non_finite_spheres_in_our_metadata_are_refused(spheres, field):
+    """A log that says it is ours gets its spheres checked as record_urdf_log checks
+    them; another source's log has none (None), never an error."""
+    with pytest.raises(ScenarioError) as err:
+        spheres_from_metadata({"source": "urdf_log", "spheres": spheres})
+    assert err.value.field == field
+    assert spheres_from_metadata({"source": "sim", "spheres": spheres}) is None

@@ -1,4 +1,4 @@
-"""``urdf_log``'s helpers for placing a sphere near a robot (scripts/own_robot_logs.py,
+"""hri_tools.sim.placement: placing a sphere near a robot (scripts/own_robot_logs.py,
 tests/robot/test_robot_shape_filter.py): the seeded configuration, the robot in
 pybullet, and the sphere at a gap from its collision geometry or one error."""
 
@@ -13,11 +13,9 @@ import pytest
 
 from hri_tools.geometry.transforms import invert
 from hri_tools.robot import load_robot
+from hri_tools.sim.placement import load_bullet_robot, place_sphere, random_configuration
 from hri_tools.sim.urdf_log import (
     UrdfLogError,
-    load_bullet_robot,
-    place_sphere,
-    random_configuration,
 )
 
 PANDA = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
