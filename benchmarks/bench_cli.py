@@ -17,24 +17,26 @@ scripts/setup.sh runs), then the main job (``hri replay fixtures/exp1_closed_loo
 
 End to end (the README's main job): ``hri replay fixtures/exp1_closed_loop.mcap
 --compare -o DIR`` (a fresh process, every output) against its two replay loops
-(``replay_log`` with and without avoidance, the command's options) run in-process
-after a first call that loads the compiled kernels, and the loops without the
-ground-truth distances; the command again without the figures and without any file
-but ``metrics.json`` (what the outputs cost). A long log: ``exp3`` recorded in
-closed loop for ``--seconds`` (default 60) into a temporary folder (no RGB, no
-labels, as benchmarks/bench_replay.py records it), then ``hri replay LOG -o DIR``
-(a fresh process, every output) against its loop (``replay_log`` of the log with
-the command's options, in-process, after a first call on the same log that loads
-the kernels). The loop is what the replay must do whatever it writes; the command
-adds start-up, imports, loading the kernels, keeping the clouds and the outputs.
-Each command row also gives the loop's time as the command reports it (its
-``--json`` ``loop_s``: its replay loops, clouds kept). Runs are interleaved (loops,
-then each command line, ``--repeat`` times) so that a load change on the shared
-machine moves every row alike; the fastest of each is kept.
+(``replay_log`` with and without avoidance, the command's options) run in-process after
+a first call that loads the compiled kernels, and the loops without the ground-truth
+distances; the command again with nothing forked (``HRI_FORK=0``: the second run and the
+figures in the command itself; what the forked children save), without the figures, and
+without any file but ``metrics.json`` (what the outputs cost). A long log: ``exp3``
+recorded in closed loop for ``--seconds`` (default 60) into a temporary folder (no RGB,
+no labels, as benchmarks/bench_replay.py records it), then ``hri replay LOG -o DIR`` (a
+fresh process, every output; again with ``HRI_FORK=0``) against its loop
+(``replay_log`` of the log with the command's options, in-process, after a first call on
+the same log that loads the kernels). The loop is what the replay must do whatever it
+writes; the command adds start-up, imports, loading the kernels, keeping the clouds and
+the outputs. Each command row also gives the loop's time as the command reports it (its
+``--json`` ``loop_s``: its replay loops, clouds kept). Runs are interleaved (loops, then
+each command line, ``--repeat`` times) so that a load change on the shared machine moves
+every row alike; the fastest of each is kept.
 ``--end-to-end-only``: these tables alone. ``--smoke``: one run each, every code
-path once: the first 0.5 s of the fixture, a 0.5 s recording (replayed without
-figures and replay.mcap: the main job writes them), the start-up rows that the
-test reads, the main job's whole command only, no first runs.
+path once: the first 0.3 s of the fixture, a 0.3 s recording (``SMOKE_END``,
+``SMOKE_SECONDS``; replayed without figures and replay.mcap: the main job writes
+them), the start-up rows that the test reads, the main job's whole command only, no
+first runs.
 """
 
 from __future__ import annotations
@@ -141,21 +143,30 @@ def first_runs(out: Path, smoke: bool) -> list[tuple[str, float, int]]:
     return rows
 
 
+#: ``--smoke``: the main job on the first SMOKE_END s of the fixture, the long log
+#: recorded for SMOKE_SECONDS s (every code path once; the fixed costs dominate).
+SMOKE_END, SMOKE_SECONDS = 0.3, 0.3
+
 #: The main job's command lines: label, extra arguments.
 COMMANDS = (("hri replay ... --compare -o DIR (whole command)", ()),
+            ("the same, nothing forked (HRI_FORK=0)", ()),
             ("the same, --no-figures", ("--no-figures",)),
             ("the same, --no-figures --no-mcap", ("--no-figures", "--no-mcap")))
+#: The environment of each command line of :data:`COMMANDS` (by label), beyond ours.
+COMMAND_ENV = {COMMANDS[1][0]: {"HRI_FORK": "0"}}
 LONG_LOOP = "its replay loop, in-process (peer)"
 LONG_COMMAND = "hri replay LOG -o DIR (whole command)"
+LONG_SERIAL = "the same, nothing forked (HRI_FORK=0)"
 
 Timing = tuple[float, float, float]  # wall s, CPU s, the command's own loop_s (or NaN)
 
 
-def run_command(argv: list[str]) -> Timing:
-    """(wall s, CPU s, loop_s) of one ``hri replay ... --json`` process."""
+def run_command(argv: list[str], env: dict[str, str] | None = None) -> Timing:
+    """(wall s, CPU s, loop_s) of one ``hri replay ... --json`` process (its CPU time
+    with its children's: the figure children)."""
     c0, t0 = _child_cpu(), time.perf_counter()
     r = subprocess.run([*argv, "--json"], capture_output=True, text=True, cwd=ROOT,
-                       timeout=900)
+                       timeout=900, env={**os.environ, **(env or {})})
     dt, dc = time.perf_counter() - t0, _child_cpu() - c0
     if r.returncode != 0:
         raise SystemExit(f"{' '.join(argv)}: exit {r.returncode}\n{r.stderr}")
@@ -178,12 +189,12 @@ def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
     from hri_tools.replay.closed_loop import record_closed_loop
     from hri_tools.replay.run import ReplayOptions, ReplayRun, replay_log
 
-    end = 0.5 if smoke else None
-    extra = ["--end", "0.5"] if smoke else []
+    end = SMOKE_END if smoke else None
+    extra = ["--end", str(SMOKE_END)] if smoke else []
     # the outputs' code is the main job's: in smoke, once is enough
     long_extra = ["--no-figures", "--no-mcap"] if smoke else []
     long_log = out / "exp3_long.mcap"
-    record_closed_loop("exp3", long_log, duration=0.5 if smoke else seconds, rgb=False,
+    record_closed_loop("exp3", long_log, duration=SMOKE_SECONDS if smoke else seconds, rgb=False,
                        labels=False)
     replay_log(LOG, options=ReplayOptions(end=0.2))  # load the compiled kernels
     replay_log(long_log, options=ReplayOptions(end=0.2))
@@ -191,6 +202,8 @@ def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
     main: dict[str, list[Timing]] = {"truth": [], "no_truth": []}
     main |= {label: [] for label, _ in commands}
     long: dict[str, list[Timing]] = {LONG_LOOP: [], LONG_COMMAND: []}
+    if not smoke:
+        long[LONG_SERIAL] = []
     replayed = 0.0
     for _ in range(repeat):
         for truth, key in ((True, "truth"), (False, "no_truth")):
@@ -200,12 +213,17 @@ def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
                 for av in (True, False)]))
         for label, args in commands:
             main[label].append(run_command([HRI, "replay", str(LOG), "--compare", "-o",
-                                            str(out / "e2e"), "--force", *args, *extra]))
+                                            str(out / "e2e"), "--force", *args, *extra],
+                                           COMMAND_ENV.get(label)))
         kept: list[ReplayRun] = []  # the run, for its replayed seconds
         long[LONG_LOOP].append(in_process(lambda kept=kept: kept.append(replay_log(long_log))))
         replayed = len(kept[0].q) * kept[0].dt
         long[LONG_COMMAND].append(run_command([HRI, "replay", str(long_log), "-o",
                                                str(out / "long"), "--force", *long_extra]))
+        if not smoke:
+            long[LONG_SERIAL].append(run_command([HRI, "replay", str(long_log), "-o",
+                                                  str(out / "long"), "--force"],
+                                                 {"HRI_FORK": "0"}))
     return ({k: min(v) for k, v in main.items()}, {k: min(v) for k, v in long.items()},
             replayed)
 
@@ -227,7 +245,7 @@ def main() -> None:
     ap.add_argument("--end-to-end-only", action="store_true",
                     help="only the end-to-end tables (no start-up, no first runs)")
     ap.add_argument("--seconds", type=float, default=60.0,
-                    help="the long log's duration (s; --smoke: 0.5)")
+                    help=f"the long log's duration (s; --smoke: {SMOKE_SECONDS})")
     args = ap.parse_args()
     repeat = 1 if args.smoke else max(1, args.repeat)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "

@@ -7,13 +7,16 @@ Records (once, into a temporary folder) ``exp3`` in closed loop for S simulated
 seconds (default 60) with the Kinect noise model, then replays it (filtering
 included, one thread) with the ground-truth distances (compiled, the default),
 without them, and with pybullet's ``getClosestPoints`` as the ground truth (the
-reference path, ``Plant.closest_distances(method="pybullet")``), the three cases
+reference path, ``Plant.least_distances(..., method="pybullet")``), the three cases
 interleaved, each ``--repeat`` times (default 3; the fastest run is reported, as
 ``timeit`` does: on a shared machine the slower runs measure the other jobs). The
 ratio column divides each case's wall time by the no-ground-truth case's (fastest
 by fastest, and median by median), and so does the CPU column (the least process
 time, user + system, of each case: it moves less than the wall time when other jobs
-share the cores). The peer row is a bare ``mcap`` iteration over
+share the cores). The "per round" column is the median over the rounds of each
+round's own ratio (a case against the no-ground-truth run of the same round, a few
+seconds apart): the steadiest of the three when the load of other jobs drifts
+between rounds. The peer row is a bare ``mcap`` iteration over
 the same file (decompression only, fastest of as many runs): the floor for any
 replay that reads the log. The stage split is the fastest run's, without ground
 truth, and with each ground truth.
@@ -92,17 +95,19 @@ def main() -> None:
     print(f"# machine: {platform.machine()}, python {platform.python_version()}, "
           f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())} at the end")
     print("| case | wall s | × real time | × real time, median run | wall / no ground truth "
-          "(median runs) | CPU s (least) | CPU / no ground truth |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+          "(median runs) | wall / no ground truth, per round (median) | CPU s (least) "
+          "| CPU / no ground truth |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     print(f"| peer: bare mcap iteration over the log | {t_read:.2f} | {sim_s / t_read:.1f} | "
-          "| | | |")
+          "| | | | |")
     for label, _, _ in CASES:
         wall, median = best[label][0], float(np.median(walls[label]))
         ratio = wall / best[plain][0]
         ratio_median = median / float(np.median(walls[plain]))
+        per_round = float(np.median(np.array(walls[label]) / np.array(walls[plain])))
         cpu = min(cpus[label])
         print(f"| {label} | {wall:.2f} | {sim_s / wall:.1f} | {sim_s / median:.1f} | "
-              f"{ratio:.2f}× ({ratio_median:.2f}×) | {cpu:.2f} | "
+              f"{ratio:.2f}× ({ratio_median:.2f}×) | {per_round:.2f}× | {cpu:.2f} | "
               f"{cpu / min(cpus[plain]):.2f}× |")
     print()
     print("| stage | wall s, no ground truth | ms per simulated s | ms per simulated s, "
@@ -121,21 +126,23 @@ def main() -> None:
 
 @contextlib.contextmanager
 def distance_method(method: str) -> Iterator[None]:
-    """Replays inside use ``Plant.closest_distances(method=method)`` (the replay asks
-    for the default; the reference case swaps it for the benchmark's duration)."""
-    original = Plant.closest_distances
+    """Replays inside use ``Plant.least_distances(..., method=method)`` (the replay asks
+    for the default; the reference case swaps it for the benchmark's duration: pybullet
+    on every link × obstacle body, then the least)."""
+    original = Plant.least_distances
     if method == "compiled":
         yield
         return
 
-    def reference(self: Plant, max_distance: float = 5.0, *, method: str = method):
-        return original(self, max_distance, method=method)
+    def reference(self: Plant, links, max_distance: float = 5.0, *, method: str = method,
+                  obstacle_poses=None):
+        return original(self, links, max_distance, method=method)
 
-    Plant.closest_distances = reference  # type: ignore[method-assign]
+    Plant.least_distances = reference  # type: ignore[method-assign]
     try:
         yield
     finally:
-        Plant.closest_distances = original  # type: ignore[method-assign]
+        Plant.least_distances = original  # type: ignore[method-assign]
 
 
 if __name__ == "__main__":

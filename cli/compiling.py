@@ -9,11 +9,17 @@ first run only" and every compilation shows a spinner until it ends.
 
 numba is not imported for this: the listener is installed when a command imports
 numba (a one-shot import hook), so commands that never use it pay nothing.
+
+A forked child of the command (``hri_tools.forked``: a ``--compare`` run) says
+nothing: the command speaks for it, once, and a spinner from two processes would
+garble the terminal. Both compile the same kernels at the same time, so the
+command's line covers the child's compiling too.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import threading
 from collections.abc import Iterator, Sequence
@@ -33,6 +39,7 @@ class _Notice:
         self.console = console
         self.depth = 0
         self.said = False
+        self.quiet = False  # in a forked child: nothing on the terminal
         self.status: Any = None
         self.lock = threading.Lock()
         self.listener: Any = None
@@ -66,6 +73,8 @@ class _Notice:
             self.depth += 1
             if self.depth > 1:
                 return
+            if self.quiet:
+                return
             if not self.said:
                 self.said = True
                 # written directly: on a closed stderr (a broken pipe) rich's print
@@ -90,10 +99,25 @@ class _Notice:
             self.status = None
 
 
+#: The notices of the blocks running now (a forked child silences them).
+_ACTIVE: list[_Notice] = []
+
+
+def _silence_in_child() -> None:
+    for notice in _ACTIVE:
+        notice.quiet = True
+        notice.status = None  # the spinner's thread is the parent's
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_silence_in_child)
+
+
 @contextlib.contextmanager
 def compile_notice(console: Console) -> Iterator[_Notice]:
     """Report numba compilations on ``console`` (stderr) while the block runs."""
     notice = _Notice(console)
+    _ACTIVE.append(notice)
     hook: AfterImport | None = None
     if "numba" in sys.modules:
         notice.install()
@@ -103,6 +127,7 @@ def compile_notice(console: Console) -> Iterator[_Notice]:
     try:
         yield notice
     finally:
+        _ACTIVE.remove(notice)
         if hook is not None:
             with contextlib.suppress(ValueError):
                 sys.meta_path.remove(hook)

@@ -218,9 +218,11 @@ def replay_cmd(logs: tuple[str, ...], method: str | None, extrinsics: str | None
                 * len(r["seconds"]) if r["replayed_s"] else 0.0
             console.print(f"{r['log']}: wrote {', '.join(r['files'])} in {r['out_dir']} "
                           f"(loop {speed:.1f}× real time)")
+        runs = sum(len(r["seconds"]) for r in results)
+        each = ", the runs' times added" if runs > 1 else ""
         console.print(f"replayed {replayed:.1f} s of log in {elapsed:.1f} s: the loop "
-                      f"{replayed / max(looped, 1e-9):.1f}× real time ({looped:.1f} s), the "
-                      f"whole command {replayed / max(elapsed, 1e-9):.1f}× (with reading "
+                      f"{replayed / max(looped, 1e-9):.1f}× real time ({looped:.1f} s{each}), "
+                      f"the whole command {replayed / max(elapsed, 1e-9):.1f}× (with reading "
                       f"and outputs)")
     if truncated:
         raise CheckFailedError("; ".join(r["truncated"] for r in truncated))

@@ -195,6 +195,29 @@ STEPS: dict[str, Callable[[Path, Path], None]] = {
 }
 
 
+#: Steps that can warm the cache side by side, one process each (``python -m cli.warmup
+#: --jobs 2``): about equal compile time with an empty cache (replay ≈ 130 s; record,
+#: simulate and filter ≈ 130 s on the 2-core machine), and few kernels in common (each
+#: kernel both ask for is compiled twice; numba's cache takes either, kernel_cache.py).
+GROUPS = (("replay", "logs"), ("record", "simulate", "filter"))
+
+
+def step_groups(steps: tuple[str, ...], jobs: int) -> list[tuple[str, ...]]:
+    """``steps`` (in :data:`STEPS` order) in at most ``jobs`` groups of :data:`GROUPS`,
+    empty groups left out; ``jobs`` 1: one group, every step."""
+    unknown = [s for s in steps if s not in STEPS]
+    if unknown:
+        raise InputError(f"--step: unknown step {unknown[0]!r} (steps: {', '.join(STEPS)})")
+    ordered = tuple(s for s in STEPS if s in steps)
+    if jobs <= 1:
+        return [ordered] if ordered else []
+    groups = [tuple(s for s in ordered if s in g) for g in GROUPS]
+    groups = [g for g in groups if g]
+    while len(groups) > jobs:  # fewer processes than groups: merge the last two
+        groups[-2:] = [tuple(s for s in ordered if s in groups[-2] + groups[-1])]
+    return groups
+
+
 def warm_up(*, fixtures: Path = FIXTURES, steps: tuple[str, ...] = tuple(STEPS),
             on_step: Callable[[int, int, str], None] | None = None) -> None:
     """Run ``steps`` on ``fixtures``, writing into a temporary folder that is removed;

@@ -4,8 +4,11 @@ A file row gives the target's base-frame position either directly (``x_b, y_b,
 z_b``) or as joint angles (one column per URDF joint that moves the target
 link, rad), and its RGB-camera-frame position either directly (``x_c, y_c, z_c``,
 m) or as a detection (``u, v, area``: centroid and area in px, turned into a
-position by an area model). Optional: ``stamp`` (s), ``label``, and per-axis 1σ
-``sigma_x_c, sigma_y_c, sigma_z_c`` (m, camera frame). See docs/calibration.md.
+position by an area model). Optional: ``stamp`` (s), ``label``, and either per-axis 1σ
+``sigma_x_c, sigma_y_c, sigma_z_c`` (m, camera frame) or the whole camera-frame
+covariance ``cov_xx_c, cov_xy_c, cov_xz_c, cov_yy_c, cov_yz_c, cov_zz_c`` (m², what
+``--save-observations`` writes, so that a saved file gives every solver the weights
+of the log it came from). See docs/calibration.md.
 """
 
 from __future__ import annotations
@@ -34,6 +37,9 @@ BASE_COLUMNS = ("x_b", "y_b", "z_b")
 CAMERA_COLUMNS = ("x_c", "y_c", "z_c")
 PIXEL_COLUMNS = ("u", "v", "area")
 SIGMA_COLUMNS = ("sigma_x_c", "sigma_y_c", "sigma_z_c")
+#: The upper triangle of a camera-frame covariance (m²), row by row.
+COV_COLUMNS = ("cov_xx_c", "cov_xy_c", "cov_xz_c", "cov_yy_c", "cov_yz_c", "cov_zz_c")
+_UPPER = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
 
 @dataclass(frozen=True)
@@ -228,23 +234,49 @@ def load_observations(path: str | Path, *, robot: RobotModel | None = None,
         cov = noise.area_covariance(camera, p_cam, pixels[:, 2], nm)
     elif camera is not None:
         cov = noise.default_covariance(camera, p_cam, nm)
+    full = _columns(rows, COV_COLUMNS, where)
+    if sigmas is not None and full is not None:
+        raise ObservationError(f"{where}: give sigma_*_c or cov_*_c, not both")
     if sigmas is not None:
         if np.any(sigmas <= 0):
             raise ObservationError(f"{where}: sigma_*_c must be positive")
         cov = np.zeros((len(rows), 3, 3))
         cov[:, [0, 1, 2], [0, 1, 2]] = sigmas**2
+    if full is not None:
+        cov = _covariances(full, where)
     stamps = _columns(rows, ("stamp",), where)
     labels = tuple(str(r.get("label", i + 1)) for i, r in enumerate(rows))
     return Observations(p_base, p_cam, cov, None if stamps is None else stamps[:, 0], labels,
                         where, pixels)
 
 
+def _covariances(full: Array, where: str) -> Array:
+    """(N, 3, 3) symmetric covariances from the :data:`COV_COLUMNS` rows, each positive
+    definite (its Cholesky factor exists: the solvers whiten by it)."""
+    cov = np.zeros((len(full), 3, 3))
+    for k, (i, j) in enumerate(_UPPER):
+        cov[:, i, j] = cov[:, j, i] = full[:, k]
+    for n, c in enumerate(cov):
+        try:
+            np.linalg.cholesky(c)
+        except np.linalg.LinAlgError:
+            raise ObservationError(f"{where}: row {n + 1}: cov_*_c is not positive "
+                                   "definite") from None
+    return cov
+
+
 def save_observations_csv(path: str | Path, obs: Observations) -> Path:
-    """Write ``obs`` as a CSV (label, stamp, x_b..z_c), atomically."""
-    cols = ["label", "stamp", *BASE_COLUMNS, *CAMERA_COLUMNS]
+    """Write ``obs`` as a CSV (label, stamp, x_b..z_c, and the camera-frame covariance
+    when ``obs`` has one), atomically; every value as ``repr`` writes it, so that
+    :func:`load_observations` reads the same floats back."""
+    cov = obs.cov_cam
+    cols = ["label", "stamp", *BASE_COLUMNS, *CAMERA_COLUMNS,
+            *(COV_COLUMNS if cov is not None else ())]
     lines = [",".join(cols)]
     for i in range(len(obs)):
         vals = [obs.labels[i], repr(float(obs.stamps[i])),
                 *(repr(float(x)) for x in obs.p_base[i]), *(repr(float(x)) for x in obs.p_cam[i])]
+        if cov is not None:
+            vals += [repr(float(cov[i, a, b])) for a, b in _UPPER]
         lines.append(",".join(vals))
     return write_text(path, "\n".join(lines) + "\n")

@@ -221,16 +221,27 @@ def joint_state(data: memoryview | bytes,
 
 
 def _pose(c: Cursor) -> np.ndarray:
-    from hri_tools.geometry import quaternion
     from hri_tools.logs.validate import pose7
 
     values = c.unpack(_F64x7, 8)
     pose7(values)  # finite, non-zero quaternion (raises validate.BadValueError)
+    return pose_matrix(values)
+
+
+def pose_matrix(values: tuple[float, ...]) -> np.ndarray:
+    """T (4×4) of a pose (x, y, z, qx, qy, qz, qw): R = (2q_s² − 1) I + 2 (q_v q_vᵀ +
+    q_s Q(q_v)), eq. (B.3), of the normalised quaternion (B.2), in plain floats (a TF
+    message holds tens of poses), bit for bit what :func:`quaternion.to_matrix` of
+    :func:`quaternion.normalize` gives (the norm as numpy's, the same operations)."""
     x, y, z, qx, qy, qz, qw = values
-    T = np.eye(4)
-    T[:3, :3] = quaternion.to_matrix(quaternion.normalize([qw, qx, qy, qz]))  # (B.3)
-    T[:3, 3] = (x, y, z)
-    return T
+    q = np.array((qw, qx, qy, qz))
+    n = float(np.sqrt(q.dot(q)))  # np.linalg.norm's own
+    s, a, b, d = qw / n, qx / n, qy / n, qz / n
+    c = 2.0 * s * s - 1.0
+    return np.array(((c + 2.0 * (a * a), 2.0 * (a * b - s * d), 2.0 * (a * d + s * b), x),
+                     (2.0 * (a * b + s * d), c + 2.0 * (b * b), 2.0 * (b * d - s * a), y),
+                     (2.0 * (a * d - s * b), 2.0 * (b * d + s * a), c + 2.0 * (d * d), z),
+                     (0.0, 0.0, 0.0, 1.0)))
 
 
 @dataclass(frozen=True)

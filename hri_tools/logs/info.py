@@ -129,7 +129,8 @@ def _json_container(text: str) -> dict[str, Any] | list[Any] | None:
 
 def topic_times(r: LogReader) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per topic (all its channels), the sorted log times (ns) of its messages and their
-    sizes (bytes: message data in a linear scan, records from the message indexes)."""
+    data sizes (bytes; from the message indexes when the log has them,
+    :func:`~hri_tools.logs.mcap_read.message_index_times`)."""
     per: dict[int, tuple[np.ndarray, np.ndarray]] | None = None
     if r.linear is not None:
         lin = r.linear

@@ -181,11 +181,22 @@ def select_chunks(index: Layout, wanted: set[int] | None, start_ns: int | None,
     return chunks, overlapping
 
 
+#: A Message record's bytes before its data: opcode, record length, channel id,
+#: sequence, log time, publish time (1 + 8 + 2 + 4 + 8 + 8).
+MESSAGE_HEADER_BYTES = 31
+
+
 def message_index_times(f: BinaryIO, index: Layout
                         ) -> dict[int, tuple[np.ndarray, np.ndarray]] | None:
-    """Per channel, the log times (ns) and record sizes (bytes) of its messages, from the
+    """Per channel, the log times (ns) and data sizes (bytes) of its messages, from the
     MessageIndex records after each chunk (no decompression); None when a chunk has
-    none (then only reading the messages tells)."""
+    none (then only reading the messages tells).
+
+    A message's size is its record's span in the chunk (to the next message, or the
+    chunk's end) less the record's 31 bytes of header (:data:`MESSAGE_HEADER_BYTES`):
+    its data exactly, unless a Schema or Channel record lies between it and the next
+    message (writers put one before a channel's first message), which then counts
+    with it."""
     times: dict[int, list[np.ndarray]] = {}
     sizes: dict[int, list[np.ndarray]] = {}
     for ci in index.chunk_indexes:
@@ -211,5 +222,5 @@ def message_index_times(f: BinaryIO, index: Layout
         for channel, p in per:
             nxt = offsets[np.searchsorted(offsets, p[:, 1], side="right")]
             times.setdefault(channel, []).append(p[:, 0])
-            sizes.setdefault(channel, []).append(nxt - p[:, 1])
+            sizes.setdefault(channel, []).append(nxt - p[:, 1] - MESSAGE_HEADER_BYTES)
     return {c: (np.concatenate(times[c]), np.concatenate(sizes[c])) for c in times}

@@ -11,6 +11,8 @@ The caps are named here and quoted in the errors.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -56,19 +58,27 @@ def quaternion_norm(q: np.ndarray) -> float:
     return 0.0 if m == 0.0 else m * float(np.linalg.norm(q / m))
 
 
-def pose7(values: tuple[float, ...]) -> None:
+def pose7(values: Sequence[float]) -> float:
     """A pose as (x, y, z, qx, qy, qz, qw): finite, |t| <= MAX_TRANSLATION_ABS,
-    quaternion norm in [MIN_QUATERNION_NORM, MAX_QUATERNION_NORM]."""
-    t = _finite("translation", values[:3])
-    q = _finite("rotation", values[3:])
-    if float(np.abs(t).max()) > MAX_TRANSLATION_ABS:
+    quaternion norm in [MIN_QUATERNION_NORM, MAX_QUATERNION_NORM]; returns that norm.
+
+    Plain floats (``math``), not numpy: a TF message holds tens of poses, and this
+    runs for each (math.hypot neither overflows nor underflows)."""
+    x, y, z, qx, qy, qz, qw = (float(v) for v in values)
+    isfinite = math.isfinite
+    if not (isfinite(x) and isfinite(y) and isfinite(z)):
+        raise BadValueError("translation", "not finite (NaN or infinity)")
+    if not (isfinite(qx) and isfinite(qy) and isfinite(qz) and isfinite(qw)):
+        raise BadValueError("rotation", "not finite (NaN or infinity)")
+    if max(abs(x), abs(y), abs(z)) > MAX_TRANSLATION_ABS:
         raise BadValueError("translation", f"beyond {MAX_TRANSLATION_ABS:g} m")
-    norm = quaternion_norm(q)
+    norm = math.hypot(qx, qy, qz, qw)
     if norm == 0.0:
         raise BadValueError("rotation", "zero quaternion")
-    if not np.isfinite(norm) or not MIN_QUATERNION_NORM <= norm <= MAX_QUATERNION_NORM:
+    if not isfinite(norm) or not MIN_QUATERNION_NORM <= norm <= MAX_QUATERNION_NORM:
         raise BadValueError("rotation", f"quaternion norm {norm:.3g} outside "
                             f"[{MIN_QUATERNION_NORM:g}, {MAX_QUATERNION_NORM:g}]")
+    return norm
 
 
 def image_size(width: int, height: int) -> None:

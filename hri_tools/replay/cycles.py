@@ -32,7 +32,8 @@ from hri_tools.control.tasks.obstacle_switch import switch_mode
 from hri_tools.control.tasks.setpoint_kernel import setpoint_kernel
 from hri_tools.replay.loop import ClosedLoop
 from hri_tools.sim.errors import CommandError
-from hri_tools.sim.plant import ClosedFormStep, Plant, step_chain
+from hri_tools.sim.plant import Plant
+from hri_tools.sim.plant_step import ClosedFormStep, step_chain
 
 Array = NDArray[np.float64]
 

@@ -3,6 +3,7 @@ in one folder per log, and a summary over many logs."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import time
@@ -14,9 +15,10 @@ from typing import Any
 from hri_tools.atomic import write_text
 from hri_tools.config import Config
 from hri_tools.filtering.shapes import METHODS
+from hri_tools.forked import Forked, can_fork, end_all
 from hri_tools.replay.batch import run_batch
 from hri_tools.replay.claims import experiment_claims
-from hri_tools.replay.figures import plot_replay
+from hri_tools.replay.figure_fork import FigureFork
 from hri_tools.replay.metrics import replay_metrics
 from hri_tools.replay.metrics_common import SCHEMA_VERSION, comparison, headline
 from hri_tools.replay.output import write_replay_log
@@ -63,25 +65,76 @@ def variants(options: ReplayOptions, compare: str | None, config: Config
     raise ReplayError(f"--compare: {compare!r} is not one of {', '.join(COMPARE)}")
 
 
+def _variant(job: ReplayJob, name: str, opt: ReplayOptions,
+             progress: Callable[[float, float], None] | None = None,
+             on_frame: FrameCallback | None = None) -> tuple[ReplayRun, float]:
+    """One variant's run and its wall time (s)."""
+    t0 = time.perf_counter()
+    # the clouds: the snapshot shows one, replay.mcap each, with the robot's points
+    run = replay_log(job.log, job.config, opt, progress, keep_clouds=job.mcap or job.figures,
+                     on_frame=on_frame, keep_removed=job.mcap)
+    if job.compare == "methods":
+        run.label = name
+    return run, time.perf_counter() - t0
+
+
+def replay_variants(job: ReplayJob, progress: Callable[[float, float], None] | None = None,
+                    *, on_frame: FrameCallback | None = None
+                    ) -> tuple[list[tuple[str, ReplayRun]], dict[str, float]]:
+    """Each variant of ``job`` replayed (:func:`variants`), with each one's wall time (s).
+
+    The first runs here (``on_frame`` sees it); with ``--compare``, the others run
+    meanwhile in forked children (:class:`hri_tools.forked.Forked`: each the same run,
+    bit for bit, as here, tested) when :func:`~hri_tools.forked.can_fork` allows work
+    with numba's parallel kernels (before this process has started numba's threads,
+    as in a fresh ``hri replay``), else here after it, ``progress`` seeing each."""
+    # the method the configuration gives, when not asked for: what the run used
+    todo = [(name, dataclasses.replace(opt, method=opt.method or job.config.filter.method))
+            for name, opt in variants(job.options, job.compare, job.config)]
+    forking = len(todo) > 1 and can_fork(numba_threads=True)
+    children = [Forked(_variant, job, name, opt) for name, opt in todo[1:]] if forking else []
+    try:
+        done = [_variant(job, *todo[0], progress, on_frame)]
+        done += [c.result() for c in children] if forking else \
+            [_variant(job, name, opt, progress) for name, opt in todo[1:]]
+    finally:
+        end_all(children)  # after an error: the others (none is left running otherwise)
+    runs = [(name, run) for (name, _), (run, _) in zip(todo, done, strict=True)]
+    return runs, {name: t for (name, _), (_, t) in zip(todo, done, strict=True)}
+
+
 def run_job(job: ReplayJob, progress: Callable[[float, float], None] | None = None, *,
             on_frame: FrameCallback | None = None) -> dict[str, Any]:
     """Replay one log (each variant), write its outputs, return its summary;
     ``on_frame`` sees the first variant's frames (the live view)."""
     out = Path(job.out_dir)
     digest = job.config.digest()
-    runs: list[tuple[str, ReplayRun]] = []
-    seconds: dict[str, float] = {}
-    for name, opt in variants(job.options, job.compare, job.config):
-        # the method the configuration gives, when not asked for: what the run used
-        opt = dataclasses.replace(opt, method=opt.method or job.config.filter.method)
-        t0 = time.perf_counter()
-        # the clouds: the snapshot shows one, replay.mcap each, with the robot's points
-        run = replay_log(job.log, job.config, opt, progress, keep_clouds=job.mcap or job.figures,
-                         on_frame=on_frame if not runs else None, keep_removed=job.mcap)
-        seconds[name] = time.perf_counter() - t0
-        if job.compare == "methods":
-            run.label = name
-        runs.append((name, run))
+    runs, seconds = replay_variants(job, progress, on_frame=on_frame)
+    out.mkdir(parents=True, exist_ok=True)
+    # the figures are drawn in forked children meanwhile (figure_fork; in-process elsewhere)
+    with contextlib.ExitStack() as es:
+        figures = es.enter_context(FigureFork([r for _, r in runs], out, fmt=job.figure_format)) \
+            if job.figures else None
+        doc, metrics, claims = _metrics_document(job, runs, digest)
+        write_text(out / "metrics.json", _dumps(doc))
+        files = ["metrics.json"]
+        if job.mcap:
+            write_replay_log(runs, out / "replay.mcap", digest)
+        if figures is not None:
+            files += [p.name for p in figures.wait()]
+        if job.mcap:
+            files.append("replay.mcap")
+    first = metrics[runs[0][0]]
+    return {"log": job.log, "out_dir": str(out), "files": files,
+            "runs": {n: _headline(m) for n, m in metrics.items()},
+            "truncated": first["truncated"], "seconds": seconds,
+            "notes": sorted({n for _, r in runs for n in r.notes}),
+            "replayed_s": first["duration_s"], **({"claims": claims} if claims else {})}
+
+
+def _metrics_document(job: ReplayJob, runs: list[tuple[str, ReplayRun]], digest: str
+                      ) -> tuple[dict[str, Any], dict[str, Any], list[Any]]:
+    """``metrics.json``'s document, each run's metrics and the experiment's claims."""
     metrics = {name: replay_metrics(run, config=job.config) for name, run in runs}
     scenario = runs[0][1].metadata.get("scenario") or None
     doc: dict[str, Any] = {"document": "metrics", "schema_version": SCHEMA_VERSION,
@@ -96,21 +149,7 @@ def run_job(job: ReplayJob, progress: Callable[[float, float], None] | None = No
     claims = experiment_claims(scenario or "", metrics)
     if claims:  # an experiment's log replayed with and without avoidance
         doc["claims"] = claims
-    out.mkdir(parents=True, exist_ok=True)
-    write_text(out / "metrics.json", _dumps(doc))
-    files = ["metrics.json"]
-    if job.figures:
-        files += [p.name for p in plot_replay([r for _, r in runs], out,
-                                              fmt=job.figure_format)]
-    if job.mcap:
-        write_replay_log(runs, out / "replay.mcap", digest)
-        files.append("replay.mcap")
-    first = metrics[runs[0][0]]
-    return {"log": job.log, "out_dir": str(out), "files": files,
-            "runs": {n: _headline(m) for n, m in metrics.items()},
-            "truncated": first["truncated"], "seconds": seconds,
-            "notes": sorted({n for _, r in runs for n in r.notes}),
-            "replayed_s": first["duration_s"], **({"claims": claims} if claims else {})}
+    return doc, metrics, claims
 
 
 def _headline(m: dict[str, Any]) -> dict[str, Any]:

@@ -344,11 +344,10 @@ def replay_log(path: str | Path, config: Config | None = None,
                 wall["log"] += clock() - c0
             if scene is not None and k % TRUTH_EVERY == 0 and scene.obstacles:
                 c0 = clock()
-                d = scene.closest_distances()
-                rows = [i for i, ln in enumerate(d.links) if ln in chain_links]
+                least = scene.least_distances(chain_links)  # = the least of closest_distances
                 truth_t.append(plant.t)
-                truth_robot.append(float(d.d.min()) if d.d.size else np.inf)
-                truth_chain.append(float(d.d[rows].min()) if rows else np.inf)
+                truth_robot.append(least.robot)
+                truth_chain.append(least.links)
                 wall["ground_truth"] += clock() - c0
             if fast is not None and not python_next:
                 # the cycles up to the next frame, truth sample or the end, compiled

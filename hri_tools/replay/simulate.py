@@ -169,7 +169,6 @@ def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
         steps = round((duration if duration is not None else sc.duration) * RATE_HZ)
         centres = obstacle_centres(obstacles, steps, dt)
         recs, truth_t, truth_min = [], [], []
-        truth_rows: list[int] | None = None
         plant_scaled = 0
         plant_obj = scene.plant
         for k in range(steps):
@@ -177,11 +176,8 @@ def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
             u, rec = ctl.step(plant_obj.q()[idx], centres[k], t, dt)
             recs.append(rec)
             if k % TRUTH_EVERY == 0 and len(obstacles):
-                d = scene.closest_distances()
-                if truth_rows is None:
-                    truth_rows = [i for i, ln in enumerate(d.links) if ln in chain_links]
-                truth_t.append(t)
-                truth_min.append(float(d.d[truth_rows].min()) if truth_rows else np.inf)
+                truth_t.append(t)  # the least of closest_distances over the chain's links
+                truth_min.append(scene.least_distances(chain_links).links)
             if ctl.stopped:
                 break
             info = scene.step((sc.chain, u))

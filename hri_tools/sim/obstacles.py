@@ -44,6 +44,14 @@ def make_body(bullet: Bullet, shape: str, size: dict[str, Any], rgba: list[float
     return body
 
 
+def move_bodies(bullet: Bullet, bodies: list[int], poses: Array) -> None:
+    """``resetBasePositionAndOrientation`` of each body to its row of ``poses`` (B, 7:
+    position (m) and (x, y, z, w) quaternion, base frame)."""
+    p, cid = bullet.p, bullet.cid
+    for body, row in zip(bodies, poses.tolist(), strict=True):
+        p.resetBasePositionAndOrientation(body, row[:3], row[3:], physicsClientId=cid)
+
+
 @dataclass
 class PointObstacle:
     """A sphere of ``radius`` whose centre follows ``path``."""
@@ -62,12 +70,24 @@ class PointObstacle:
                                  self.path.position(0.0))]
         return self.bodies
 
+    def body_poses(self, t: float, out: Array | None = None) -> Array:
+        """The body's pose at time ``t`` as :meth:`update` sets it in pybullet: (1, 7)
+        (into ``out`` if given), the centre (m, base frame) and the (x, y, z, w)
+        quaternion (0, 0, 0, 1)."""
+        out = np.empty((1, 7)) if out is None else out
+        out[0, :3] = self.path.position(t)
+        out[0, 3:] = (0.0, 0.0, 0.0, 1.0)
+        return out
+
     def update(self, t: float) -> None:
         """Move the body to its place at time ``t``."""
+        self.move(self.body_poses(t))
+
+    def move(self, poses: Array) -> None:
+        """Put the body at ``poses`` (1, 7; as :meth:`body_poses` gives them) in pybullet."""
         if self._bullet is None:
             raise ScenarioError(f"obstacle {self.name}: update() before build()")
-        self._bullet.call("resetBasePositionAndOrientation", self.bodies[0],
-                          self.path.position(t).tolist(), [0.0, 0.0, 0.0, 1.0])
+        move_bodies(self._bullet, self.bodies, poses)
 
     def pose(self, t: float) -> Array:
         """Ground-truth pose (4×4, base frame): the centre, identity rotation."""

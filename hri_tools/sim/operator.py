@@ -13,7 +13,6 @@ with ``height`` (1.75 m: torso 0.38 m wide, 0.22 m deep, 0.58 m tall; arms
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,7 +24,7 @@ from hri_tools.geometry.transforms import rot_z
 from hri_tools.sim._bullet import Bullet
 from hri_tools.sim._fields import mapping, num, string, vec
 from hri_tools.sim.errors import ScenarioError
-from hri_tools.sim.obstacles import make_body
+from hri_tools.sim.obstacles import make_body, move_bodies
 from hri_tools.sim.paths import Path, path_from_dict
 
 Array = NDArray[np.float64]
@@ -38,6 +37,8 @@ LIMBS = {"upper_arm": (0.30, 0.05, SHIRT), "forearm": (0.27, 0.045, SKIN),
          "thigh": (0.45, 0.07, TROUSERS), "shin": (0.45, 0.055, TROUSERS)}  # length, radius (m)
 #: the limb capsules, in :meth:`Operator.parts` order
 LIMB_NAMES = tuple(f"{side}_{limb}" for side in ("left", "right") for limb in LIMBS)
+_LENGTHS = np.array([LIMBS[n][0] for n in ("upper_arm", "forearm", "thigh", "shin")])
+_XYZW = np.array([1, 2, 3, 0])  # (w, x, y, z) → pybullet's (x, y, z, w)
 
 
 def _norm(v: Array) -> float:
@@ -55,53 +56,17 @@ class Part:
     rgba: list[float]
 
 
-def _quat_z_to(d: Array | tuple[float, float, float]) -> list[float]:
-    """pybullet quaternion (x, y, z, w) turning +z onto unit vector ``d``."""
-    x, y, z = float(d[0]), float(d[1]), float(d[2])
-    if z < -1 + 1e-12:
-        return [1.0, 0.0, 0.0, 0.0]
-    # half-angle form: q = (1 + z, ẑ × d) normalised, ẑ × d = (−y, x, 0)
-    w = 1.0 + z
-    n = (w * w + x * x + y * y) ** 0.5
-    return [-y / n, x / n, 0.0, w / n]
-
-
-Vec = tuple[float, float, float]
-
-
 def two_link_arm(shoulder: Array, goal: Array, l1: float, l2: float) -> tuple[Array, Array]:
-    """Elbow and hand of an arm (segments ``l1``, ``l2``) reaching for ``goal``:
-    straight toward it when out of reach, else bent with the elbow down."""
-    elbow, hand = _arm((float(shoulder[0]), float(shoulder[1]), float(shoulder[2])),
-                       (float(goal[0]), float(goal[1]), float(goal[2])), l1, l2)
-    return np.array(elbow), np.array(hand)
+    """Elbow and hand (3 each, m) of an arm from ``shoulder`` (3, m, base frame) with
+    segments ``l1``, ``l2`` (m) reaching for ``goal`` (3, m): straight toward it when
+    out of reach, else bent with the elbow down
+    (:func:`hri_tools.sim.operator_kernels.arm`)."""
+    from hri_tools.sim.operator_kernels import arm
 
-
-def _arm(shoulder: Vec, goal: Vec, l1: float, l2: float) -> tuple[Vec, Vec]:
-    """:func:`two_link_arm` in scalar arithmetic (points in m, base frame)."""
-    sx, sy, sz = shoulder
-    vx, vy, vz = goal[0] - sx, goal[1] - sy, goal[2] - sz
-    d = math.sqrt(vx * vx + vy * vy + vz * vz)
-    if d < 1e-9:
-        vx, vy, vz, d = 0.0, 0.0, -1.0, 1e-9
-    ux, uy, uz = vx / d, vy / d, vz / d
-    if d >= l1 + l2 - 1e-9:
-        elbow = (sx + l1 * ux, sy + l1 * uy, sz + l1 * uz)
-        return elbow, (elbow[0] + l2 * ux, elbow[1] + l2 * uy, elbow[2] + l2 * uz)
-    d = max(d, abs(l1 - l2) + 1e-6)
-    # w: straight down, less its part along u
-    k = 0.0 * ux + 0.0 * uy + -1.0 * uz
-    wx, wy, wz = 0.0 - k * ux, 0.0 - k * uy, -1.0 - k * uz
-    if math.sqrt(wx * wx + wy * wy + wz * wz) < 1e-9:  # u vertical: u × x̂
-        wx, wy, wz = uy * 0.0 - uz * 0.0, uz * 1.0 - ux * 0.0, ux * 0.0 - uy * 1.0
-    n = math.sqrt(wx * wx + wy * wy + wz * wz)
-    wx, wy, wz = wx / n, wy / n, wz / n
-    cos_a = (l1**2 + d**2 - l2**2) / (2 * l1 * d)
-    a = math.acos(min(max(cos_a, -1.0), 1.0))
-    ca, sa = math.cos(a), math.sin(a)
-    elbow = (sx + l1 * (ca * ux + sa * wx), sy + l1 * (ca * uy + sa * wy),
-             sz + l1 * (ca * uz + sa * wz))
-    return elbow, (sx + d * ux, sy + d * uy, sz + d * uz)
+    out = np.empty(6)
+    arm(float(shoulder[0]), float(shoulder[1]), float(shoulder[2]), float(goal[0]),
+        float(goal[1]), float(goal[2]), float(l1), float(l2), 2.0, out)
+    return out[:3].copy(), out[3:].copy()
 
 
 @dataclass
@@ -151,54 +116,25 @@ class Operator:
         return min(max(float(np.interp(t, self.reach_times, self.reach_values)), 0.0), 1.0)
 
     def placements(self, t: float) -> list[tuple[Array, list[float]]]:
-        """(position, pybullet quaternion) of every part at ``t``, in :meth:`parts` order.
+        """(position, pybullet quaternion) of every part at ``t``, in :meth:`parts` order
+        (:meth:`body_poses`'s rows)."""
+        return [(row[:3].copy(), row[3:].tolist()) for row in self.body_poses(t)]
 
-        Scalar arithmetic (a ground-truth query moves the operator 20 times per
-        simulated second): the heading is a rotation about z, ``(c, −s; s, c)``."""
-        s = self._s
+    def body_poses(self, t: float, out: Array | None = None) -> Array:
+        """Every part's pose at ``t`` as :meth:`update` sets it in pybullet: (11, 7) in
+        :meth:`parts` order (into ``out`` if given), the position (m, base frame) and
+        the (x, y, z, w) quaternion. The path and the heading here, the placement
+        compiled (:func:`hri_tools.sim.operator_kernels.place_parts`: a ground-truth
+        query places the operator 20 times per simulated second)."""
+        from hri_tools.sim.operator_kernels import place_parts
+
         g, R, speed = self._frame(t)
-        gx, gy, gz = float(g[0]), float(g[1]), float(g[2])
-        c, sn = float(R[0, 0]), float(R[1, 0])
-        swing = 0.4 * min(speed / 1.2, 1.0) * math.sin(2 * math.pi * t / GAIT_PERIOD)
-
-        def world(x: float, y: float, z: float) -> Vec:
-            return (gx + c * x - sn * y, gy + sn * x + c * y, gz + z)
-
-        def along(p: Vec, length: float, x: float, z: float) -> Vec:  # p + length R (x, 0, z)
-            return (p[0] + length * (c * x), p[1] + length * (sn * x), p[2] + length * z)
-
         qR = quat.from_matrix(R)
-        q_body = [float(qR[1]), float(qR[2]), float(qR[3]), float(qR[0])]
-        out: list[tuple[Array, list[float]]] = [(np.array(world(0.0, 0.0, 1.21 * s)), q_body),
-                                                (np.array(world(0.0, 0.0, 1.64 * s)), q_body)]
-        limbs: dict[str, tuple[Vec, Vec]] = {}
-        l1, l2 = LIMBS["upper_arm"][0] * s, LIMBS["forearm"][0] * s
-        target = (float(self.reach_target[0]), float(self.reach_target[1]),
-                  float(self.reach_target[2]))
-        for side, sign in (("left", 1.0), ("right", -1.0)):
-            shoulder = world(0.0, sign * 0.245 * s, 1.44 * s)
-            phase = swing if side == "left" else -swing
-            sin_p, cos_p = math.sin(phase), math.cos(phase)
-            hand = along(shoulder, l1 + l2, math.sin(-phase), -cos_p)
-            if side == self.arm:
-                r = self.reach(t)
-                hand = ((1 - r) * hand[0] + r * target[0], (1 - r) * hand[1] + r * target[1],
-                        (1 - r) * hand[2] + r * target[2])
-            elbow, hand = _arm(shoulder, hand, l1, l2)
-            limbs[f"{side}_upper_arm"] = (shoulder, elbow)
-            limbs[f"{side}_forearm"] = (elbow, hand)
-            hip = world(0.0, sign * 0.1 * s, 0.92 * s)
-            knee = along(hip, LIMBS["thigh"][0] * s, sin_p, -cos_p)
-            limbs[f"{side}_thigh"] = (hip, knee)
-            limbs[f"{side}_shin"] = (knee, along(knee, LIMBS["shin"][0] * s,
-                                                 math.sin(0.5 * phase), -math.cos(0.5 * phase)))
-        for name in LIMB_NAMES:
-            a, b = limbs[name]
-            ax, ay, az = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-            n = math.sqrt(ax * ax + ay * ay + az * az)
-            out.append((np.array([(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2]),
-                        _quat_z_to((ax / n, ay / n, az / n))))
-        out.append((np.array(world(0.0, 0.0, 0.92 * s)), q_body))
+        out = np.empty((11, 7)) if out is None else out
+        place_parts(float(g[0]), float(g[1]), float(g[2]), float(R[0, 0]), float(R[1, 0]),
+                    speed, t, self.height / 1.75, self.reach(t),
+                    np.ascontiguousarray(self.reach_target, dtype=float), self.arm == "left",
+                    qR[_XYZW], _LENGTHS, GAIT_PERIOD, 0.5, 2.0, out)
         return out
 
     # ------------------------------------------------------------------ pybullet
@@ -213,11 +149,14 @@ class Operator:
 
     def update(self, t: float) -> None:
         """Move every part to its place at time ``t``."""
+        self.move(self.body_poses(t))
+
+    def move(self, poses: Array) -> None:
+        """Put every part at ``poses`` (11, 7; as :meth:`body_poses` gives them) in
+        pybullet."""
         if self._bullet is None:
             raise ScenarioError(f"operator {self.name}: update() before build()")
-        p, cid = self._bullet.p, self._bullet.cid
-        for body, (pos, q) in zip(self.bodies, self.placements(t), strict=True):
-            p.resetBasePositionAndOrientation(body, pos.tolist(), q, physicsClientId=cid)
+        move_bodies(self._bullet, self.bodies, poses)
 
     def pose(self, t: float) -> Array:
         """Ground-truth pose (4×4): torso centre, x forward, z up."""

@@ -25,14 +25,16 @@ limit is scaled as a whole (its direction kept); a joint is never commanded past
 a position limit, and one that still reaches it is held there at zero velocity.
 
 The state lives in numpy arrays. Unless pybullet integrates it, pybullet's copy
-is written only when read (:meth:`Plant.closest_distances`, a render through
-``Scene.capture``, :meth:`Plant.sync`): a step costs a few microseconds.
+is written only before pybullet is read (:meth:`Plant.sync`): by a render through
+``Scene.capture``, by the ground truth's pybullet reference or the pairs it leaves to
+pybullet, and whenever :attr:`Plant.bullet` is fetched. A step costs a few
+microseconds, and the compiled ground truth reads nothing from pybullet.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Callable, Collection
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,43 +42,16 @@ from numpy.typing import ArrayLike, NDArray
 from hri_tools.robot import URDF_PATH, RobotModel, load_robot
 from hri_tools.sim._bullet import Bullet, quiet
 from hri_tools.sim.errors import CommandError, SimError
-from hri_tools.sim.plant_kernels import _advance, _limit, _step_chain
-from hri_tools.sim.truth_distance import CompiledDistances, Distances, robot_primitives
+from hri_tools.sim.plant_kernels import _advance, _limit
+from hri_tools.sim.plant_step import ClosedFormStep, StepInfo, step_chain
+from hri_tools.sim.truth_distance import Distances, robot_primitives
+from hri_tools.sim.truth_query import CompiledDistances, LeastDistances
 
 Array = NDArray[np.float64]
 
 MODES = ("inner_loop", "kinematic")
 DYNAMICS = ("pybullet", "analytic")
 DISTANCE_METHODS = ("compiled", "pybullet")
-
-
-class StepInfo(NamedTuple):
-    """What one plant step did: the command actually applied (after the limits),
-    whether it was scaled to the velocity limits, and which joints were stopped at
-    a position limit (a named tuple: made every period)."""
-
-    u: Array
-    scale: float
-    stopped: tuple[str, ...]
-
-
-step_chain = _step_chain
-"""The closed-form step of one chain's command, compiled (for compiled loops, with
-a :class:`ClosedFormStep`): ``step_chain(u_chain, idx, q, qd, lower, upper, vmax,
-dt, alpha, kinematic, u_cmd, cut, hit)``, in place on (q, qd)."""
-
-
-class ClosedFormStep(NamedTuple):
-    """The plant's closed-form step for compiled loops (the arguments of
-    :data:`step_chain` but the command and the state): limits (n, every movable joint), dt, α and
-    whether the plant is kinematic."""
-
-    lower: Array
-    upper: Array
-    vmax: Array
-    dt: float
-    alpha: float
-    kinematic: bool
 
 
 class Plant:
@@ -121,8 +96,10 @@ class Plant:
         self._lower, self._upper, self._vmax = (np.ascontiguousarray(a, dtype=float)
                                                 for a in (m.lower, m.upper, m.velocity))
         self._chain_idx: dict[str, NDArray[np.int64]] = {}
-        self.bullet = bullet if bullet is not None else Bullet()
-        p, cid = self.bullet.p, self.bullet.cid
+        self._bullet = bullet if bullet is not None else Bullet()
+        #: called by :meth:`sync` after the robot (a scene moves its obstacles)
+        self._on_sync: list[Callable[[], None]] = []
+        p, cid = self._bullet.p, self._bullet.cid
         self._p, self._cid = p, cid
         urdf = self.model.config.urdf or str(URDF_PATH)
         self.urdf = str(urdf)
@@ -231,14 +208,36 @@ class Plant:
         self._qdot = qd.astype(float).copy()
         self._dirty = True
         if not self._lazy:
-            self.sync()
+            self._write_joints()
+
+    @property
+    def bullet(self) -> Bullet:
+        """The pybullet client, its copy of the scene brought up to date first
+        (:meth:`sync`): fetch it for every read (a handle kept from before a step
+        sees the old state until :meth:`sync`)."""
+        self.sync()
+        return self._bullet
+
+    def on_sync(self, callback: Callable[[], None]) -> None:
+        """Have :meth:`sync` call ``callback`` after writing the robot (a scene moves
+        its obstacles into pybullet there)."""
+        self._on_sync.append(callback)
 
     def sync(self) -> None:
-        """Bring pybullet's copy of the joint state up to date (a no-op when it is).
+        """Bring pybullet's copy of the joint state (and of whatever :meth:`on_sync`
+        registered) up to date (a no-op when it is).
 
-        Needed only by code that reads pybullet directly (renders, distance
-        queries); :meth:`closest_distances` and ``Scene.capture`` call it.
+        Needed only before pybullet is read: a render (``Scene.capture``), the
+        pybullet distances (:meth:`closest_distances` calls it when it reads
+        pybullet), :attr:`bullet`; code that reads pybullet through a kept handle
+        calls it first.
         """
+        self._write_joints()
+        for callback in self._on_sync:
+            callback()
+
+    def _write_joints(self) -> None:
+        """pybullet's joint state from the arrays, if they changed since."""
         if self._dirty:
             self._p.resetJointStatesMultiDof(
                 self.body, self._idx, [[float(v)] for v in self._q],
@@ -323,9 +322,9 @@ class Plant:
         idx, uc = self._chain_command(u)
         q, qd = self._q.copy(), self._qdot.copy()
         hit = np.empty(q.shape[0], dtype=np.bool_)
-        scale, finite, either = _step_chain(uc, idx, q, qd, self._lower, self._upper,
-                                            self._vmax, self.dt, self.alpha,
-                                            self.mode == "kinematic", u_cmd, cut, hit)
+        scale, finite, either = step_chain(uc, idx, q, qd, self._lower, self._upper,
+                                           self._vmax, self.dt, self.alpha,
+                                           self.mode == "kinematic", u_cmd, cut, hit)
         if not finite:
             raise CommandError("command: joint velocities must be finite")
         self._q, self._qdot = q, qd
@@ -357,34 +356,56 @@ class Plant:
         self.steps += int(steps)
 
     # ------------------------------------------------------------------ distances
-    def closest_distances(self, max_distance: float = 5.0, *, method: str = "compiled"
-                          ) -> Distances:
+    def closest_distances(self, max_distance: float = 5.0, *, method: str = "compiled",
+                          obstacle_poses: Array | None = None) -> Distances:
         """Distance (m) from every colliding robot link to every registered obstacle
         within ``max_distance`` (m), closest points in the base frame.
 
         ``method``: ``"compiled"`` (default), exact between the collision primitives
         in one compiled call (:mod:`hri_tools.sim.truth_distance`; pybullet for the
         pairs it leaves to it: overlapping cores, other shapes); ``"pybullet"``, the
-        reference: ``getClosestPoints`` on every link × obstacle body."""
+        reference: ``getClosestPoints`` on every link × obstacle body.
+        ``obstacle_poses`` (B, 7: position (m) and (x, y, z, w) quaternion, base frame,
+        as set in pybullet) of the first B registered obstacle bodies, in order: where
+        they are, for the compiled path (a scene knows its obstacles'); the others,
+        all when None, are read from pybullet. pybullet's copy is synced
+        (:meth:`sync`) before it is read, and only then."""
+        truth = self._method(method)
+        if method == "pybullet":
+            return truth.reference(max_distance)
+        return truth.closest(self.model.link_pose_array(self._q), max_distance, obstacle_poses)
+
+    def least_distances(self, links: Collection[str], max_distance: float = 5.0, *,
+                        method: str = "compiled", obstacle_poses: Array | None = None
+                        ) -> LeastDistances:
+        """The least of :meth:`closest_distances`'s ``d`` over every link, and over
+        ``links`` (names; those without collision geometry ignored), bit for bit; the
+        compiled path skips the pairs that cannot be either least
+        (:meth:`CompiledDistances.least
+        <hri_tools.sim.truth_query.CompiledDistances.least>`). Arguments as
+        :meth:`closest_distances`'s."""
+        truth = self._method(method)
+        poses = None if method == "pybullet" else self.model.link_pose_array(self._q)
+        return truth.least_distances(links, max_distance, link_poses=poses,
+                                     body_poses=obstacle_poses)
+
+    def _method(self, method: str) -> CompiledDistances:
+        """The ground truth, after checking ``method``."""
         if method not in DISTANCE_METHODS:
             raise CommandError(f"distance method {method!r} is not one of "
                                f"{', '.join(DISTANCE_METHODS)}")
-        self.sync()  # pybullet's copy: read by the reference and the pairs left to it
-        truth = self._compiled()
-        if method == "pybullet":
-            return truth.reference(max_distance)
-        return truth.closest(self.model.link_pose_array(self._q), max_distance)
+        return self._compiled()
 
     def _compiled(self) -> CompiledDistances:
         """The compiled ground truth, built on first use."""
         if self._truth is None:
             robot = robot_primitives(self.urdf, self.collision_links, self.model.tree_links)
-            self._truth = CompiledDistances(bullet=self.bullet, robot=robot, body=self.body,
+            self._truth = CompiledDistances(bullet=self._bullet, robot=robot, body=self.body,
                                             link_index=self.link_index,
-                                            links=self.collision_links)
+                                            links=self.collision_links, sync=self.sync)
             self._truth.set_obstacles(self._obstacles)
         return self._truth
 
     def close(self) -> None:
         """Shut the physics server down."""
-        self.bullet.close()
+        self._bullet.close()

@@ -3,17 +3,19 @@ pybullet world, advanced together on the plant's clock."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.config import SensorConfig
 from hri_tools.robot import RobotModel
+from hri_tools.sim._bullet import Bullet
 from hri_tools.sim.kinect import Kinect, KinectFrame, seg_key
 from hri_tools.sim.obstacles import PointObstacle, WorldSpec
 from hri_tools.sim.operator import Operator
-from hri_tools.sim.plant import Distances, Plant, StepInfo
+from hri_tools.sim.plant import Distances, LeastDistances, Plant
+from hri_tools.sim.plant_step import StepInfo
 
 Array = NDArray[np.float64]
 Obstacle = PointObstacle | Operator
@@ -28,9 +30,11 @@ class Scene:
     noise, so the same seed gives the same images and joint states. ``mode``
     and ``dynamics`` choose the plant (:class:`~hri_tools.sim.plant.Plant`).
 
-    Obstacles and pybullet's copy of the robot state are moved lazily: only
-    before a render (:meth:`capture`) or a distance query
-    (:meth:`closest_distances`), not every :meth:`step`.
+    Obstacles and pybullet's copy of the robot state are moved lazily, only before
+    pybullet is read (:meth:`sync`): by a render (:meth:`capture`), by a ground-truth
+    pair left to pybullet, and whenever :attr:`bullet` is fetched; not every
+    :meth:`step`, nor for the compiled ground truth (:meth:`closest_distances`), which
+    takes the obstacles' poses from the obstacles themselves.
     """
 
     def __init__(self, obstacles: Sequence[Obstacle] = (), *, world: WorldSpec | None = None,
@@ -42,9 +46,9 @@ class Scene:
         s_kinect, s_plant = np.random.SeedSequence(seed).spawn(2)
         self.plant = Plant(mode, dt, int(s_plant.generate_state(1)[0]), model=model,
                            encoder_noise=encoder_noise, dynamics=dynamics)
-        self.bullet = self.plant.bullet
+        bullet = self.plant.bullet
         self.world = world if world is not None else WorldSpec()
-        self.background = self.world.build(self.bullet)
+        self.background = self.world.build(bullet)
         self.obstacles = list(obstacles)
         names = [o.name for o in self.obstacles]
         if len(set(names)) != len(names):
@@ -52,13 +56,16 @@ class Scene:
 
             raise ScenarioError(f"obstacle names must be unique, got {names}")
         for o in self.obstacles:
-            self.plant.add_obstacle(o.name, o.build(self.bullet))
-        self.kinect = Kinect(self.bullet, sensor, resolution,
+            self.plant.add_obstacle(o.name, o.build(bullet))
+        self.kinect = Kinect(bullet, sensor, resolution,
                              seed=int(s_kinect.generate_state(1)[0]), noise=noise, rgb=rgb,
                              T_bd=T_bd)
         self.kinect.set_labels(self._label_table())
-        self._synced_t: float | None = None
+        self._synced_t: float | None = None  # pybullet's obstacles are at this time
+        self._poses_t: float | None = None  # _poses are the obstacles' poses at this time
+        self._poses = np.zeros((sum(len(o.bodies) for o in self.obstacles), 7))
         self._update_obstacles()
+        self.plant.on_sync(self._update_obstacles)
 
     # ------------------------------------------------------------------ labels
     def _label_table(self) -> dict[int, int]:
@@ -89,13 +96,41 @@ class Scene:
         """Simulated time (s)."""
         return self.plant.t
 
+    @property
+    def bullet(self) -> Bullet:
+        """The pybullet client, its copy of the scene (robot and obstacles) brought up
+        to date first (:meth:`sync`): fetch it for every read."""
+        return self.plant.bullet
+
+    def sync(self) -> None:
+        """Bring pybullet's copy of the robot and of the obstacles to now (a no-op when
+        it is): before reading pybullet through a kept handle."""
+        self.plant.sync()
+
+    def _body_poses(self) -> Array:
+        """Every obstacle body's pose now (B, 7, as the obstacles set them in pybullet:
+        position (m), (x, y, z, w) quaternion, base frame), computed once per time."""
+        t = self.plant.t
+        if t != self._poses_t:
+            row = 0
+            for o in self.obstacles:
+                n = len(o.bodies)
+                o.body_poses(t, self._poses[row:row + n])
+                row += n
+            self._poses_t = t
+        return self._poses
+
     def _update_obstacles(self) -> None:
-        """Move the obstacle bodies to the plant's time (lazily: before a render or
-        a distance query, not every step)."""
+        """Move the obstacle bodies in pybullet to the plant's time (lazily: before
+        pybullet is read, :meth:`sync`, not every step)."""
         t = self.plant.t
         if t != self._synced_t:
+            poses = self._body_poses()
+            row = 0
             for o in self.obstacles:
-                o.update(t)
+                n = len(o.bodies)
+                o.move(poses[row:row + n])
+                row += n
             self._synced_t = t
 
     def reset(self, q: ArrayLike) -> None:
@@ -115,14 +150,22 @@ class Scene:
 
     def capture(self) -> KinectFrame:
         """A Kinect frame of the scene as it is now."""
-        self._update_obstacles()
-        self.plant.sync()
+        self.sync()
         return self.kinect.capture()
 
     def closest_distances(self, max_distance: float = 5.0) -> Distances:
-        """Ground-truth link-obstacle distances now."""
-        self._update_obstacles()
-        return self.plant.closest_distances(max_distance)
+        """Ground-truth link-obstacle distances now
+        (:meth:`Plant.closest_distances <hri_tools.sim.plant.Plant.closest_distances>`,
+        the obstacles placed from their own poses)."""
+        return self.plant.closest_distances(max_distance, obstacle_poses=self._body_poses())
+
+    def least_distances(self, links: Collection[str], max_distance: float = 5.0
+                        ) -> LeastDistances:
+        """The least ground-truth distance now over every link and over ``links``
+        (:meth:`Plant.least_distances <hri_tools.sim.plant.Plant.least_distances>`,
+        bit for bit the least of :meth:`closest_distances`)."""
+        return self.plant.least_distances(links, max_distance,
+                                          obstacle_poses=self._body_poses())
 
     def close(self) -> None:
         """Shut the physics server down."""

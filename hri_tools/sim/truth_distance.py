@@ -1,7 +1,9 @@
-"""Ground-truth robot-obstacle distances, compiled: every colliding link × every
-obstacle in one call (:func:`hri_tools.sim.truth_kernels.link_obstacle_distances`),
-exact between the primitives (:mod:`hri_tools.geometry.convex_distance`); and the
-pybullet reference (:func:`bullet_distances`).
+"""Ground-truth robot-obstacle distances, compiled: the primitives and the result
+(this module), every colliding link × every obstacle in one call
+(:class:`hri_tools.sim.truth_query.CompiledDistances`,
+:func:`hri_tools.sim.truth_kernels.link_obstacle_distances`), exact between the
+primitives (:mod:`hri_tools.geometry.convex_distance`); and the pybullet reference
+(:func:`bullet_distances`).
 
 The robot's primitives come from its URDF's ``<collision>`` elements (the ones
 pybullet collides with; a link with none has no distance): a box, a cylinder, a
@@ -11,7 +13,11 @@ collides with for a mesh of a moving link. They ride on the link frames of the
 model's compiled forward kinematics, so a query reads nothing back from pybullet
 for the robot. The obstacles' primitives come from pybullet's collision shape data
 of their bodies (sphere, box, capsule, cylinder: the shapes of
-:func:`hri_tools.sim.obstacles.make_body`), placed each query by the bodies' poses.
+:func:`hri_tools.sim.obstacles.make_body`), placed each query by the bodies' poses:
+given by the obstacles themselves (a scene's, as set in pybullet, then turned into
+what pybullet stores, :func:`~hri_tools.sim.truth_kernels.stored_poses`), or read back
+from pybullet. Nothing is read from pybullet, nor written, unless a pair is left to
+it (below).
 
 What stays with pybullet (``getClosestPoints``, for those pairs only, documented in
 docs/simulation.md):
@@ -38,7 +44,6 @@ from hri_tools.geometry import convex_distance as cd
 from hri_tools.robot.collision import geometry_mesh, link_geometry
 from hri_tools.sim._bullet import Bullet
 from hri_tools.sim.errors import SimError
-from hri_tools.sim.truth_kernels import link_obstacle_distances
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -120,7 +125,8 @@ def bullet_distances(bullet: Bullet, *, body: int, link_index: dict[str, int],
         pb[i, column] = np.nan if c is None else c[6]
 
 
-def _pack(rows: list[tuple[int, Array, float, Array, int, int, Array | None]]) -> Primitives:
+def pack_primitives(rows: list[tuple[int, Array, float, Array, int, int, Array | None]]
+                    ) -> Primitives:
     """Primitives from (kind, params, radius, local, owner, frame, hull vertices)."""
     verts: list[Array] = []
     start, count, bound = [], [], []
@@ -188,10 +194,10 @@ def robot_primitives(urdf: str | Path, links: tuple[str, ...], tree_links: tuple
                 local = np.eye(4)
                 local[:3, 3] = centre
                 rows.append((cd.HULL, zero, 0.0, local, row, frame, v - centre))
-    return _pack(rows)
+    return pack_primitives(rows)
 
 
-def _pose(position: tuple[float, ...], quaternion: tuple[float, ...]) -> Array:
+def bullet_pose_matrix(position: tuple[float, ...], quaternion: tuple[float, ...]) -> Array:
     """4×4 from a pybullet position and (x, y, z, w) quaternion."""
     x, y, z, w = quaternion
     T = np.eye(4)
@@ -215,113 +221,3 @@ def obstacle_primitive(shape: tuple) -> tuple[int, Array, float] | None:
     if geom == 7:  # GEOM_CAPSULE: (height between the cap centres, radius)
         return cd.SEGMENT, np.array([dims[0] / 2, 0.0, 0.0]), float(dims[1])
     return None
-
-
-class CompiledDistances:
-    """The compiled ground truth of one plant: the robot's primitives (``robot``, owner
-    = row of ``Distances.links``, ``rows`` of them) and the obstacles registered by
-    :meth:`set_obstacles` (pybullet bodies of ``bullet``), queried by :meth:`query`;
-    :meth:`closest` completes a query with pybullet where it leaves pairs to it, and
-    :meth:`reference` is pybullet's alone. ``body`` the robot's pybullet body,
-    ``link_index`` link name → pybullet link index, ``links`` the colliding links (the
-    rows)."""
-
-    def __init__(self, *, bullet: Bullet, robot: Primitives, body: int,
-                 link_index: dict[str, int], links: tuple[str, ...]) -> None:
-        self._bullet = bullet
-        self._p = bullet.p
-        self._cid = bullet.cid
-        self.robot = robot
-        self.body = body
-        self.link_index = link_index
-        self.links = links
-        self.rows = len(links)
-        self._obstacle_bodies: list[list[int]] = []
-        self._names: tuple[str, ...] = ()
-        self.obstacles: Primitives | None = None
-        self.bodies: list[int] = []
-        self.n_obstacles = 0
-        #: obstacles with a body of a shape that has no primitive here: pybullet's
-        self.unsupported: tuple[int, ...] = ()
-
-    def set_obstacles(self, obstacles: list[tuple[str, list[int]]]) -> None:
-        """Read the collision shapes of every obstacle's bodies (owner: the obstacle's
-        index; frame: the body's index in :attr:`bodies`)."""
-        p, cid = self._p, self._cid
-        self._obstacle_bodies = [list(b) for _, b in obstacles]
-        self._names = tuple(n for n, _ in obstacles)
-        rows: list[tuple[int, Array, float, Array, int, int, Array | None]] = []
-        self.bodies = []
-        unsupported = []
-        for k, (_, bodies) in enumerate(obstacles):
-            for body in bodies:
-                shapes = p.getCollisionShapeData(body, -1, physicsClientId=cid)
-                prims = [obstacle_primitive(s) for s in shapes]
-                if not shapes or any(x is None for x in prims):
-                    unsupported.append(k)
-                    continue
-                for s, prim in zip(shapes, prims, strict=True):
-                    assert prim is not None
-                    kind, params, radius = prim
-                    rows.append((kind, params, radius, _pose(s[5], s[6]), k, len(self.bodies),
-                                 None))
-                self.bodies.append(body)
-        self.obstacles = _pack(rows) if rows else None
-        self.n_obstacles = len(obstacles)
-        self.unsupported = tuple(sorted(set(unsupported)))
-
-    def query(self, link_poses: Array, max_distance: float
-              ) -> tuple[Array, Array, Array, NDArray[np.bool_]]:
-        """(d, on_robot, on_obstacle, overlap) as :func:`link_obstacle_distances`
-        writes them, for the robot at ``link_poses`` (the model's link frames, (L, 4, 4),
-        base frame) and the obstacle bodies where pybullet has them now."""
-        rows, K = self.rows, self.n_obstacles
-        d = np.empty((rows, K))
-        pa = np.empty((rows, K, 3))
-        pb = np.empty((rows, K, 3))
-        overlap = np.zeros((rows, K), dtype=np.bool_)
-        o = self.obstacles
-        if o is None:
-            d.fill(np.inf)
-            pa.fill(np.nan)
-            pb.fill(np.nan)
-            return d, pa, pb, overlap
-        p, cid = self._p, self._cid
-        body_poses = np.array([(*pos, *orn) for pos, orn in
-                               (p.getBasePositionAndOrientation(b, physicsClientId=cid)
-                                for b in self.bodies)], dtype=float).reshape(-1, 7)
-        r = self.robot
-        link_obstacle_distances(
-            link_poses, body_poses, r.kind, r.params, r.radius, r.local, r.owner, r.frame,
-            r.verts, r.start, r.count, r.bound, o.kind, o.params, o.radius, o.local, o.owner,
-            o.frame, o.bound, float(max_distance), d, pa, pb, overlap)
-        return d, pa, pb, overlap
-
-    def _pybullet(self, k: int, rows: NDArray[np.intp] | None, max_distance: float,
-                d: Array, pa: Array, pb: Array) -> None:
-        bullet_distances(self._bullet, body=self.body, link_index=self.link_index,
-                         links=self.links, obstacle_bodies=self._obstacle_bodies[k],
-                         rows=rows, max_distance=max_distance, column=k, d=d, pa=pa, pb=pb)
-
-    def closest(self, link_poses: Array, max_distance: float) -> Distances:
-        """:meth:`query`, with pybullet's distance for the pairs it leaves: every link
-        to an obstacle of another shape, and a link whose core overlaps an obstacle's
-        (pybullet's copy of the scene must be current)."""
-        d, pa, pb, overlap = self.query(link_poses, max_distance)
-        for k in range(self.n_obstacles):
-            if k in self.unsupported:
-                self._pybullet(k, None, max_distance, d, pa, pb)
-            elif overlap[:, k].any():
-                self._pybullet(k, np.flatnonzero(overlap[:, k]), max_distance, d, pa, pb)
-        return Distances(self.links, self._names, d, pa, pb)
-
-    def reference(self, max_distance: float) -> Distances:
-        """pybullet's ``getClosestPoints`` on every link × obstacle body (the scene as
-        pybullet has it)."""
-        shape = (self.rows, len(self._obstacle_bodies))
-        d = np.full(shape, np.inf)
-        pa = np.full((*shape, 3), np.nan)
-        pb = np.full((*shape, 3), np.nan)
-        for k in range(shape[1]):
-            self._pybullet(k, None, max_distance, d, pa, pb)
-        return Distances(self.links, self._names, d, pa, pb)

@@ -48,5 +48,5 @@ def test_bench_cli_smoke():
         assert cc > 0.5 * lc and own > 0.5 * lw, command
         # the times are printed to 0.01 s, the ratio from the unrounded ones
         assert abs(ratio - cw / lw) <= 0.01 + ratio * (0.006 / lw + 0.006 / cw), command
-    assert "a 0.5 s log (exp3, closed loop), end to end" in r.stdout
+    assert "a 0.3 s log (exp3, closed loop), end to end" in r.stdout  # SMOKE_SECONDS
     assert "| first run after set-up |" not in r.stdout  # full mode only (minutes)

@@ -26,6 +26,11 @@ def call(monkeypatch, capsys, *args: str) -> tuple[int, str, str]:
     return code, out.out, out.err
 
 
+#: the fixture run and the saved-observations run read the fixture alike, the detections
+#: log is read with and without --json (tests/calibration/conftest.py)
+pytestmark = pytest.mark.usefixtures("each_log_read_once")
+
+
 @pytest.fixture(scope="module")
 def fixture_json(tmp_path_factory):
     """``hri calibrate fixtures/calibration.mcap --json -o ... --plot ...`` (run once)."""
@@ -83,16 +88,20 @@ def test_fixture_table_and_area_model(monkeypatch, capsys):
 
 
 def test_saved_observations_reproduce_the_estimate(monkeypatch, capsys, tmp_path):
+    """The default (robust) solver too: the file keeps each observation's covariance,
+    the weights and the rejection threshold it solved with."""
     csv = tmp_path / "obs.csv"
-    code, out, _ = call(monkeypatch, capsys, "calibrate", str(FIXTURE), "--solver",
-                        "closed-form", "--save-observations", str(csv), "--json")
+    code, out, _ = call(monkeypatch, capsys, "calibrate", str(FIXTURE),
+                        "--save-observations", str(csv), "--json")
     assert code == 0
     a = json.loads(out)
+    assert "cov_zz_c" in csv.read_text().splitlines()[0]
     code, out, _ = call(monkeypatch, capsys, "calibrate", "--observations", str(csv),
-                        "--solver", "closed-form", "--json")
+                        "--json")
     assert code == 0
     b = json.loads(out)
-    assert np.allclose(a["T_bc"]["matrix"], b["T_bc"]["matrix"], atol=1e-9)
+    assert np.allclose(a["T_bc"]["matrix"], b["T_bc"]["matrix"], rtol=0, atol=1e-9)
+    assert a["rejected"] == b["rejected"]
 
 
 def test_wrong_detections_robust_within_1cm(monkeypatch, capsys, tmp_path):

@@ -18,6 +18,8 @@ from hri_tools.logs.images import camera_model
 #: plumb_bob with k3 only: within 1.1 % of a pinhole at r = 0.5, it folds at r = 0.767
 #: (distorted r 0.657), inside the fixture's 320 × 240 corners (r 0.695)
 FOLD_CORNERS_D = (0.0, 0.0, 0.0, 0.0, -0.7)
+#: the folding log is read alike with and without --json (tests/calibration/conftest.py)
+pytestmark = pytest.mark.usefixtures("each_log_read_once")
 
 
 @pytest.fixture(scope="module")

@@ -64,6 +64,28 @@ def test_csv_positions_round_trip(tmp_path, rng):
     assert back.cov_cam is None
 
 
+def test_csv_covariances_round_trip_exactly(tmp_path, rng):
+    """What ``--save-observations`` writes from a log: the full camera-frame covariance,
+    read back to the same floats (symmetric: the upper triangle mirrored)."""
+    L = np.tril(rng.normal(size=(5, 3, 3))) * 1e-3 + np.eye(3) * 1e-3
+    cov = L @ L.transpose(0, 2, 1)
+    obs = Observations(rng.normal(size=(5, 3)), rng.normal(size=(5, 3)) + np.array([0, 0, 2]),
+                       cov_cam=cov)
+    back = load_observations(save_observations_csv(tmp_path / "o.csv", obs))
+    assert back.cov_cam is not None and np.array_equal(back.cov_cam, cov)
+    assert "cov_xy_c" in (tmp_path / "o.csv").read_text().splitlines()[0]
+    bad = tmp_path / "bad.csv"
+    head = "x_b,y_b,z_b,x_c,y_c,z_c,sigma_x_c,sigma_y_c,sigma_z_c,cov_xx_c,cov_xy_c,cov_xz_c," \
+        "cov_yy_c,cov_yz_c,cov_zz_c"
+    bad.write_text(f"{head}\n0,0,0,0,0,1,0.1,0.1,0.1,1,0,0,1,0,1\n")
+    with pytest.raises(ObservationError, match="sigma_\\*_c or cov_\\*_c, not both"):
+        load_observations(bad)
+    bad.write_text(f"{head.split(',sigma')[0]},cov_xx_c,cov_xy_c,cov_xz_c,cov_yy_c,cov_yz_c,"
+                   "cov_zz_c\n0,0,0,0,0,1,1,2,0,1,0,1\n")  # |xy| > sqrt(xx yy)
+    with pytest.raises(ObservationError, match="row 1: cov_\\*_c is not positive definite"):
+        load_observations(bad)
+
+
 def test_json_with_camera_reference_and_sigmas(tmp_path, robot, rng):
     names, q8, truth = _joint_rows(robot, rng, 4)
     rows = [{"joints": dict(zip(names, map(float, q), strict=True)), "x_c": 0.1 * i,

@@ -4,25 +4,30 @@ gets both twice; ``HRI_FAULT_MOMENTS=N`` for a longer soak): never a file under 
 name unless complete; a ``.partial`` always recovers with ``hri doctor --recover``.
 
 Each moment is drawn after the output has started (its ``.partial`` or staging
-folder exists) within the length of an uninterrupted run, so most land while
-writing; the few that land after the end must leave a complete output.
+folder exists) within the length of an uninterrupted run (timed in this process: the
+work without a process's start-up, which comes before the output starts), so most
+land while writing; the few that land after the end must leave a complete output.
+Each interrupted command is a process of its own, forked from one that has already
+imported the console script and the library (tests/faults/forked.py): the console
+script's path, its own signals, streams and exit status, without the imports each time.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import random
 import signal
-import subprocess
-import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
 
-from tests.faults.conftest import FIXTURES, ROOT, RUNNER, digests
+from tests.faults.conftest import FIXTURES, ROOT, digests
+from tests.faults.forked import Forker, alive, signal_child
 
 MOMENTS = int(os.environ.get("HRI_FAULT_MOMENTS", "4"))  # more: a longer soak
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -36,27 +41,44 @@ def _messages(path: Path) -> int:
         return sum(1 for _ in reader.iter_messages())
 
 
-def _run_interrupted(argv: list[str], started: Callable[[], bool], window: float, seed: int
-                     ) -> tuple[int, str, int]:
+@pytest.fixture(scope="module")
+def forker() -> Iterator[Forker]:
+    """The parent that forks each interrupted command (tests/faults/forked.py): every
+    command is a process of its own, without paying the imports each time."""
+    f = Forker(ROOT)
+    yield f
+    f.close()
+
+
+def _run_interrupted(forker: Forker, tmp: Path, argv: list[str], started: Callable[[], bool],
+                     window: float, seed: int) -> tuple[int, str, int]:
+    """``hri ARGV`` in a process of its own, sent a signal (alternating with ``seed``) at
+    a moment drawn in ``window`` s after ``started()``: (exit status, stderr, signal)."""
     rng = random.Random(seed)
     sig = SIGNALS[seed % 2]
-    p = subprocess.Popen([sys.executable, "-c", RUNNER, *argv], cwd=ROOT, text=True,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    err = tmp / "stderr.txt"
+    pid = forker.start(argv, tmp / "stdout.txt", err)
     t0 = time.monotonic()
-    while not started() and p.poll() is None and time.monotonic() - t0 < 300:
+    while not started() and alive(pid) and time.monotonic() - t0 < 300:
         time.sleep(0.005)
     time.sleep(rng.uniform(0.0, window))
-    if p.poll() is None:
-        p.send_signal(sig)
-    _, err = p.communicate(timeout=300)
-    return p.returncode, err, sig
+    signal_child(pid, sig)
+    code = forker.wait()
+    return code, err.read_text(), sig
 
 
 def _timed(argv: list[str]) -> float:
+    """Wall seconds of one uninterrupted ``hri ARGV`` (it must succeed), run in this
+    process: how long the work lasts once a process has started, as the moments count
+    it (from the output's start; a process's imports come before that)."""
+    from cli.common import run
+    from cli.main import hri
+
+    out, err = io.StringIO(), io.StringIO()
     t0 = time.monotonic()
-    r = subprocess.run([sys.executable, "-c", RUNNER, *argv], cwd=ROOT, capture_output=True,
-                       text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = run(hri, argv)
+    assert code == 0, err.getvalue()
     return time.monotonic() - t0
 
 
@@ -109,10 +131,11 @@ def record_window(_recorded) -> float:
 
 
 @pytest.mark.parametrize("seed", range(MOMENTS))
-def test_record_interrupted(hri, tmp_path, record_window, seed):
+def test_record_interrupted(hri, forker, tmp_path, record_window, seed):
     out = tmp_path / "rec.mcap"
     partial = tmp_path / "rec.mcap.partial"
     code, err, sig = _run_interrupted(
+        forker, tmp_path,
         ["record", "--scenario", "sim1", "-o", str(out), "--duration", "1", "--no-rgb"],
         partial.exists, record_window / 2, seed)
     code = _check_outcome(code, err, sig, out)
@@ -129,11 +152,12 @@ def filter_window(short_log, tmp_path_factory) -> float:
 
 
 @pytest.mark.parametrize("seed", range(MOMENTS))
-def test_filter_interrupted(hri, tmp_path, short_log, filter_window, seed):
+def test_filter_interrupted(hri, forker, tmp_path, short_log, filter_window, seed):
     before = digests([short_log])
     out = tmp_path / "filtered.mcap"
     partial = tmp_path / "filtered.mcap.partial"
-    code, err, sig = _run_interrupted(["filter", str(short_log), "-o", str(out)],
+    code, err, sig = _run_interrupted(forker, tmp_path,
+                                      ["filter", str(short_log), "-o", str(out)],
                                       partial.exists, filter_window / 2, 100 + seed)
     code = _check_outcome(code, err, sig, out)
     assert digests([short_log]) == before
@@ -151,10 +175,11 @@ def replay_window(tmp_path_factory) -> float:
 
 
 @pytest.mark.parametrize("seed", range(MOMENTS))
-def test_replay_interrupted(hri, tmp_path, replay_window, seed):
+def test_replay_interrupted(hri, forker, tmp_path, replay_window, seed):
     out = tmp_path / "D"
     partial = tmp_path / "D.partial"
     code, err, sig = _run_interrupted(
+        forker, tmp_path,
         ["replay", str(FIXTURES / "exp1_closed_loop.mcap"), "--end", "0.5", "--no-figures",
          "-o", str(out)],
         lambda: any(tmp_path.glob(".D.tmp-*")), replay_window * 0.8, 200 + seed)

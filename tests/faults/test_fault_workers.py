@@ -7,7 +7,7 @@ import pytest
 
 from hri_tools.errors import CheckFailedError, InputError
 from hri_tools.replay.batch import WorkerCheckFailed, WorkerInputError, run_batch
-from tests.faults.conftest import digests, hri_bounded
+from tests.faults.conftest import digests
 
 
 class OddError(InputError):
@@ -53,12 +53,15 @@ def test_dask_errors_come_back_as_one_line():
         run_batch(work, [2, 1], dask_address=cluster.scheduler_address)
 
 
-def test_replay_jobs_2_with_one_bad_log(tmp_path, log_copy):
+def test_replay_jobs_2_with_one_bad_log(tmp_path, log_copy, hri):
+    """``hri replay GOOD BAD --jobs 2`` in this process (its address space bounded; the
+    two jobs run in the pool's own worker processes): the bad log's error comes back
+    from its worker as one line, exit 2, and no output folder is left."""
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 8)
     before = digests([bad, log_copy])
-    r = hri_bounded("replay", log_copy, bad, "--jobs", "2", "--no-figures", "--end", "0.2",
-                    "-o", tmp_path / "out", timeout=600)
+    r = hri("replay", log_copy, bad, "--jobs", "2", "--no-figures", "--end", "0.2",
+            "-o", tmp_path / "out")
     r.one_line(2, "bad.mcap")
     assert digests([bad, log_copy]) == before
     assert not (tmp_path / "out" / "in").exists() and not (tmp_path / "out" / "bad").exists()

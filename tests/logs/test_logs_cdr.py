@@ -168,3 +168,22 @@ def test_bad_stamps() -> None:
     with pytest.raises(LogWriteError, match="outside"):
         enc.split_stamp(2**31 * 10**9)
     assert enc.split_stamp(3_000_000_001) == (3, 1)
+
+
+def test_pose_matrix_is_eq_b3_of_the_normalised_quaternion() -> None:
+    """The decoder's plain-float (B.2)-(B.3) is the geometry module's, bit for bit, for
+    quaternions of any accepted norm; pose7 returns that norm."""
+    from hri_tools.geometry import quaternion
+    from hri_tools.logs.validate import pose7
+
+    rng = np.random.default_rng(3)
+    for scale in (1e-5, 0.3, 1.0, 7.0, 1e5):
+        for _ in range(200):
+            values = (*rng.uniform(-3, 3, 3), *(scale * rng.normal(size=4)))
+            assert pose7(values) == pytest.approx(np.linalg.norm(values[3:]), rel=1e-14)
+            T = dec.pose_matrix(values)
+            x, y, z, qx, qy, qz, qw = values
+            R = quaternion.to_matrix(quaternion.normalize([qw, qx, qy, qz]))
+            assert np.array_equal(T[:3, :3], R)
+            assert T[:3, 3].tolist() == [x, y, z]
+            assert T[3].tolist() == [0.0, 0.0, 0.0, 1.0]

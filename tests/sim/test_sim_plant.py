@@ -85,7 +85,9 @@ def test_analytic_inner_loop_equals_pybullet_dynamics(robot, rng):
 @pytest.mark.parametrize(("mode", "dynamics"), [("kinematic", "pybullet"),
                                                 ("inner_loop", "analytic")])
 def test_pybullet_state_is_written_when_read(robot, q0, mode, dynamics):
-    """Without pybullet dynamics the state reaches pybullet only when a query needs it."""
+    """Without pybullet dynamics the state reaches pybullet only when pybullet is read:
+    a query that reads it (the obstacles' poses, the reference), fetching
+    ``plant.bullet``."""
     plant = Plant(mode, dynamics=dynamics)
     plant.reset(q0)
     body = make_body(plant.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
@@ -93,17 +95,24 @@ def test_pybullet_state_is_written_when_read(robot, q0, mode, dynamics):
     plant.add_obstacle("ball", [body])
     u = np.zeros(15)
     u[:8] = [0.2, -0.3, 0.25, 0.3, -0.4, 0.3, 0.5, 0.6]
+    kept = plant.bullet  # a handle kept across steps
+    p, cid = kept.p, kept.cid
     for _ in range(100):
         plant.step(u)
-    p, cid = plant.bullet.p, plant.bullet.cid
 
     def in_pybullet():
         return np.array([s[0] for s in p.getJointStates(plant.body, plant._idx,
                                                         physicsClientId=cid)])
 
     assert np.abs(in_pybullet() - plant.q()).max() > 0.01  # not written yet
-    d = plant.closest_distances()
+    d = plant.closest_distances()  # no scene: the obstacle's pose read from pybullet
     np.testing.assert_array_equal(in_pybullet(), plant.q())
+    for _ in range(100):
+        plant.step(u)
+    assert np.abs(in_pybullet() - plant.q()).max() > 0.01
+    plant.bullet  # noqa: B018 - fetching the client syncs it
+    np.testing.assert_array_equal(in_pybullet(), plant.q())
+    d = plant.closest_distances()
     d_ref = plant.closest_distances(method="pybullet")
     # the same state: equal but for Bullet's rounded edges (tests/sim/test_sim_truth_distance.py)
     assert np.all((d_ref.d - d.d >= -1e-6) & (d_ref.d - d.d <= 0.0015))
