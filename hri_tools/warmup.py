@@ -6,9 +6,10 @@ source, or ``NUMBA_CACHE_DIR``); the next process loads it in milliseconds.
 ``scripts/setup.sh`` runs ``python -m cli.warmup`` (the front end of :func:`warm_up`:
 it prints the steps) after an install or a change of the code, so that the first
 command after set-up runs as fast as the second instead of compiling for minutes
-behind a frozen progress bar. With an empty cache the warm-up takes about 3 CPU
-minutes, almost all of it compiling: 3 to 6 minutes on the 2-core machine when idle,
-more when other jobs share it (docs/benchmarks.md).
+behind a frozen progress bar. With an empty cache the warm-up takes about 4-5 CPU
+minutes, almost all of it compiling; ``python -m cli.warmup`` runs its step groups
+(:data:`GROUPS`) side by side, about 2.5 minutes on the 2-core machine when idle, more
+when other jobs share it (docs/benchmarks.md).
 
 Each step runs a command's library path on a bundled fixture (the repository's
 ``fixtures/``) with the same array types as the command, so that it compiles exactly

@@ -91,7 +91,7 @@ want_warm=$( { find hri_tools -name '*.py' -printf '%p %T@ %s\n' | LC_ALL=C sort
              | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$warm" 2>/dev/null)" != "$want_warm" ] \
         || [ -z "$(find "$cache" -name '*.nbi' -print -quit 2>/dev/null)" ]; then
-    echo "setup: compiling kernels for this machine (once, 3 to 6 minutes on 2 cores)" >&2
+    echo "setup: compiling kernels for this machine (once, 2 to 3 minutes on 2 idle cores)" >&2
     .venv/bin/python -m cli.warmup
     echo "$want_warm" > "$warm"
 fi

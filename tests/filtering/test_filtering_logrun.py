@@ -87,12 +87,15 @@ def test_filter_frames_passes_skipped_frames_and_times_the_rest(tmp_path: Path, 
 
 @pytest.mark.parametrize("fixture", FIXTURES, ids=lambda p: p.stem)
 def test_fast_path_equals_reference_on_fixture_frames(robot, fixture: Path) -> None:
-    """Every 6th frame by default; HRI_FULL_FIXTURE_CHECK=1 checks every frame."""
-    step = 1 if os.environ.get("HRI_FULL_FIXTURE_CHECK") else 6
+    """12 frames spread over each log by default (every frame of a 12-frame stride:
+    the whole motion, each pose far from the others); HRI_FULL_FIXTURE_CHECK=1 checks
+    every frame."""
     robot = _robot_for(fixture, robot)
     filters = {m: RobotFilter(robot, m) for m in METHODS}
     n = 0
     with LogReader(fixture) as r:
+        frames = r.topics[schemas.DEPTH_TOPIC].count
+        step = 1 if os.environ.get("HRI_FULL_FIXTURE_CHECK") else max(1, frames // 12)
         cam = r.image_camera().camera
         for k, fr in enumerate(FrameSource(r, robot).frames()):
             if k % step or fr.skipped:
@@ -104,7 +107,7 @@ def test_fast_path_equals_reference_on_fixture_frames(robot, fixture: Path) -> N
                                       f.workspace)
                 np.testing.assert_array_equal(labels, ref)
             n += 1
-    assert n >= 5
+    assert n >= 10
 
 
 @pytest.mark.parametrize("fixture", [f for f in FIXTURES if _robot_for(f, None) is None],
