@@ -105,7 +105,13 @@ class Forked:
         sys.stdout.flush()  # nothing buffered is written twice
         sys.stderr.flush()
         old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except BaseException:  # no process to be had (EAGAIN, ENOMEM)
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            os.close(r)
+            os.close(w)
+            raise
         if pid == 0:
             try:
                 os.close(r)
@@ -121,7 +127,8 @@ class Forked:
         """The child's return value, once it has answered and ended."""
         if self._done:
             raise ChildError(f"the child {self.pid} was already waited for")
-        with os.fdopen(self._fd, "rb") as f:
+        fd, self._fd = self._fd, -1  # closed by the file, whatever happens
+        with os.fdopen(fd, "rb") as f:
             data = f.read()
         _, status = os.waitpid(self.pid, 0)
         self._done = True
@@ -144,7 +151,9 @@ class Forked:
         """Wait for the child until ``deadline`` (``time.monotonic``), then SIGKILL it."""
         if self._done:
             return
-        os.close(self._fd)
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
         while os.waitpid(self.pid, os.WNOHANG) == (0, 0):
             if time.monotonic() > deadline:
                 with contextlib.suppress(ProcessLookupError):

@@ -1,0 +1,71 @@
+"""``hri_tools/forked.py``: a child's value or exception comes back through its pipe; an
+interrupt while waiting leaves the child to :func:`end_all` (ended and reaped, its pipe
+closed once); a child is waited for once."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from hri_tools.errors import InputError
+from hri_tools.forked import ChildError, Forked, can_fork, end_all
+
+pytestmark = pytest.mark.skipif(not can_fork(), reason="forks on Linux only")
+
+
+def _value(n: int) -> np.ndarray:
+    return np.arange(n, dtype=float) * 0.5
+
+
+def _fails() -> None:
+    raise InputError("bad input in the child")
+
+
+def _sleeps() -> None:
+    time.sleep(60)
+
+
+def test_the_value_comes_back_once() -> None:
+    child = Forked(_value, 100_000)  # 800 kB: more than a pipe holds
+    np.testing.assert_array_equal(child.result(), _value(100_000))
+    with pytest.raises(ChildError, match="already waited for"):
+        child.result()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(child.pid, os.WNOHANG)  # reaped
+
+
+def test_the_exception_comes_back_as_is() -> None:
+    with pytest.raises(InputError, match=r"^bad input in the child$"):
+        Forked(_fails).result()
+
+
+def test_an_interrupt_while_waiting_leaves_the_child_to_end_all() -> None:
+    child = Forked(_sleeps)
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, 0.2)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            child.result()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    t0 = time.monotonic()
+    end_all([child])  # SIGTERM: the child unwinds at once; its pipe is not closed twice
+    assert time.monotonic() - t0 < 4
+    with pytest.raises(ChildProcessError):
+        os.waitpid(child.pid, os.WNOHANG)
+    end_all([child])  # again: nothing left to do
+
+
+def test_the_child_ignores_ctrl_c() -> None:
+    child = Forked(_value, 3)
+    os.kill(child.pid, signal.SIGINT)
+    np.testing.assert_array_equal(child.result(), _value(3))
