@@ -8,7 +8,8 @@ A child is a copy of the caller at the fork: it holds the caller's data already
 caller's: a child ignores SIGINT, and the caller ends its children with SIGTERM
 (:func:`end_all`), which unwinds them (a temporary file is removed) before it
 removes its own outputs. Signals are blocked across the fork, so that a child never
-runs the caller's handlers.
+runs the caller's handlers; a child gets SIGTERM too when the caller dies (Linux's
+``PR_SET_PDEATHSIG``: a caller killed outright leaves no child working for nobody).
 
 Forking is used only where it is safe (:func:`can_fork`): on Linux (macOS forks
 unsafely past its system frameworks, Windows has no fork), unless ``HRI_FORK=0`` is
@@ -76,13 +77,29 @@ def _terminate(signum: int, frame: object) -> NoReturn:
     raise SystemExit(128 + signum)
 
 
+#: prctl(2)'s option that sends the child a signal when its parent dies (Linux).
+_PR_SET_PDEATHSIG = 1
+
+
+def _end_with_parent(parent: int) -> None:
+    """SIGTERM to this child when ``parent`` dies (a caller killed with SIGKILL leaves
+    no child replaying or drawing for nobody); already gone: SIGTERM now."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM))
+    if os.getppid() != parent:  # it died before prctl took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
 def _child(fd: int, fn: Callable[..., Any], args: tuple[Any, ...],
-           mask: set[signal.Signals]) -> NoReturn:
+           mask: set[signal.Signals], parent: int) -> NoReturn:
     """A child's life: ``fn(*args)``, the answer on ``fd``, exit (never returns)."""
     code = 0
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, _terminate)
+        _end_with_parent(parent)
         signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         try:
             reply: tuple[str, Any] = ("ok", fn(*args))
@@ -105,6 +122,7 @@ class Forked:
         sys.stdout.flush()  # nothing buffered is written twice
         sys.stderr.flush()
         old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+        parent = os.getpid()
         try:
             pid = os.fork()
         except BaseException:  # no process to be had (EAGAIN, ENOMEM)
@@ -115,7 +133,7 @@ class Forked:
         if pid == 0:
             try:
                 os.close(r)
-                _child(w, fn, args, old)
+                _child(w, fn, args, old, parent)
             finally:
                 os._exit(1)  # the child never returns into the caller's code
         signal.pthread_sigmask(signal.SIG_SETMASK, old)

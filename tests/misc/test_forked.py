@@ -69,3 +69,31 @@ def test_the_child_ignores_ctrl_c() -> None:
     child = Forked(_value, 3)
     os.kill(child.pid, signal.SIGINT)
     np.testing.assert_array_equal(child.result(), _value(3))
+
+
+def test_a_child_ends_when_its_caller_is_killed(tmp_path) -> None:
+    """The caller killed outright (SIGKILL: no handler runs): its child gets SIGTERM
+    (it would sleep a minute otherwise; no pipe of this test is left open to it)."""
+    import subprocess
+    import sys
+
+    pid_file = tmp_path / "pid"
+    script = ("import os, signal, sys, time\n"
+              "from hri_tools.forked import Forked\n"
+              "child = Forked(time.sleep, 60)\n"
+              f"open({str(pid_file)!r}, 'w').write(str(child.pid))\n"
+              "os.kill(os.getpid(), signal.SIGKILL)\n")
+    r = subprocess.run([sys.executable, "-c", script], stdin=subprocess.DEVNULL,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
+    assert r.returncode == -signal.SIGKILL
+    pid = int(pid_file.read_text())
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        raise AssertionError(f"the child {pid} outlived its caller")
