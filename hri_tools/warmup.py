@@ -58,20 +58,17 @@ def _check_obstacles(summary: dict[str, Any], step: str) -> None:
     truth: the kernels that only run on obstacles (neighbour counts, the logged
     robot's removal, the repulsion, the true distances) would then compile on the
     user's first run."""
-    blind = [name for name, run in summary["runs"].items()
-             if run["min_link_clearance_m"] is None]
-    if blind:
-        raise WarmupError(f"{summary['log']}: the warm-up's {step} replay ({', '.join(blind)}) "
-                          "saw no obstacle point: its window misses the obstacles, so "
-                          "their kernels would compile on the first real run")
     # the ground truth's compiled distances (hri_tools.sim.truth_kernels) run only
     # when the log's scenario is rebuilt with its obstacles
-    untrue = [name for name, run in summary["runs"].items()
-              if run["true_min_robot_obstacle_distance_m"] is None]
-    if untrue:
-        raise WarmupError(f"{summary['log']}: the warm-up's {step} replay ({', '.join(untrue)}) "
-                          "computed no ground-truth distance, so its kernels would compile "
-                          "on the first real run")
+    for field, what in (("min_link_clearance_m", "saw no obstacle point: its window misses "
+                         "the obstacles, so their kernels"),
+                        ("true_min_robot_obstacle_distance_m", "computed no ground-truth "
+                         "distance, so its kernels")):
+        missing = [name for name, run in summary["runs"].items() if run[field] is None]
+        if missing:
+            raise WarmupError(f"{summary['log']}: the warm-up's {step} replay "
+                              f"({', '.join(missing)}) {what} would compile on the first "
+                              "real run")
 
 
 def warm_replay(fixtures: Path, out: Path) -> None:

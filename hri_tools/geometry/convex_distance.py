@@ -41,6 +41,7 @@ TOL = 1e-9
 MAX_ITER = 200
 
 
+@njit(cache=True)
 def workspace() -> np.ndarray:
     """Scratch for :func:`core_distance` and :func:`primitive_distance` (reused across
     calls)."""

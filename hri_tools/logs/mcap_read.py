@@ -217,8 +217,15 @@ def message_index_times(f: BinaryIO, index: Layout
                         .astype(np.int64)))
         if not per:
             return None
-        offsets = np.sort(np.concatenate([p[:, 1] for _, p in per] + [
-            np.array([ci.uncompressed_size], dtype=np.int64)]))
+        starts = np.concatenate([p[:, 1] for _, p in per])
+        offsets = np.sort(np.concatenate([starts, [ci.uncompressed_size]]))
+        # each message a whole record inside the chunk, none at another's offset
+        if starts.size and (starts.min() < 0
+                            or starts.max() > ci.uncompressed_size - MESSAGE_HEADER_BYTES
+                            or np.diff(offsets).min() < MESSAGE_HEADER_BYTES):
+            raise LogFormatError(f"{index.path}: bad message index after the chunk at offset "
+                                 f"{ci.chunk_start_offset}: a message offset is outside the "
+                                 "chunk or within another message's record")
         for channel, p in per:
             nxt = offsets[np.searchsorted(offsets, p[:, 1], side="right")]
             times.setdefault(channel, []).append(p[:, 0])

@@ -51,13 +51,6 @@ def _finite(field: str, a: Any) -> np.ndarray:
     return arr
 
 
-def quaternion_norm(q: np.ndarray) -> float:
-    """Norm of a finite quaternion, scaled by its largest component so that it
-    neither overflows (1e200) nor underflows (1e-200)."""
-    m = float(np.abs(q).max())
-    return 0.0 if m == 0.0 else m * float(np.linalg.norm(q / m))
-
-
 def pose7(values: Sequence[float]) -> float:
     """A pose as (x, y, z, qx, qy, qz, qw): finite, |t| <= MAX_TRANSLATION_ABS,
     quaternion norm in [MIN_QUATERNION_NORM, MAX_QUATERNION_NORM]; returns that norm.

@@ -13,7 +13,7 @@ import os
 import sys
 from collections.abc import Iterator
 from types import ModuleType
-from typing import Any
+from typing import Any, NamedTuple
 
 _PB: ModuleType | None = None
 
@@ -81,3 +81,41 @@ class Bullet:
 
     def __del__(self) -> None:
         self.close()
+
+
+class BodyLinks(NamedTuple):
+    """A loaded robot body's links and joints as pybullet numbers them."""
+
+    #: URDF link name → pybullet link index (the base: -1)
+    link_index: dict[str, int]
+    #: pybullet joint index of each of the model's joints, in ``model.joint_names`` order
+    joint_index: list[int]
+    #: the model's links that have collision geometry, in ``model.links`` order
+    collision_links: tuple[str, ...]
+
+
+def body_links(bullet: Bullet, body: int, model: Any) -> BodyLinks:
+    """:class:`BodyLinks` of ``body`` loaded from ``model``'s URDF (a
+    :class:`~hri_tools.robot.RobotModel`); a joint of the model the body lacks, or a
+    link the model lacks: :class:`~hri_tools.sim.errors.SimError`."""
+    from hri_tools.sim.errors import SimError
+
+    p, cid = bullet.p, bullet.cid
+    base = p.getBodyInfo(body, physicsClientId=cid)[0].decode()
+    link_index: dict[str, int] = {base: -1}
+    joints: dict[str, int] = {}
+    n = p.getNumJoints(body, physicsClientId=cid)
+    for i in range(n):
+        info = p.getJointInfo(body, i, physicsClientId=cid)
+        joints[info[1].decode()] = i
+        link_index[info[12].decode()] = i
+    missing = [j for j in model.joint_names if j not in joints]
+    if missing:
+        raise SimError(f"pybullet body lacks joints {', '.join(missing)}")
+    unknown = [name for name in link_index if name not in model.links]
+    if unknown:  # pragma: no cover
+        raise SimError(f"pybullet body has links the model lacks: {', '.join(unknown)}")
+    colliding = {i for i in range(-1, n) if p.getCollisionShapeData(body, i,
+                                                                    physicsClientId=cid)}
+    return BodyLinks(link_index, [joints[j] for j in model.joint_names],
+                     tuple(name for name in model.links if link_index[name] in colliding))

@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hri_tools.robot import URDF_PATH, RobotModel, load_robot
-from hri_tools.sim._bullet import Bullet, quiet
+from hri_tools.sim._bullet import Bullet, body_links, quiet
 from hri_tools.sim.errors import CommandError, SimError
 from hri_tools.sim.plant_kernels import _advance, _limit
 from hri_tools.sim.plant_step import ClosedFormStep, StepInfo, step_chain
@@ -110,7 +110,8 @@ class Plant:
             raise SimError(f"pybullet could not load {urdf}")
         p.setGravity(0, 0, -9.81, physicsClientId=cid)
         p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=1, physicsClientId=cid)
-        self._map_links()
+        links = body_links(self._bullet, self.body, self.model)
+        self.link_index, self._idx, self.collision_links = links
         for i in range(-1, p.getNumJoints(self.body, physicsClientId=cid)):
             p.changeDynamics(self.body, i, linearDamping=0.0, angularDamping=0.0,
                              jointDamping=0.0, physicsClientId=cid)
@@ -125,32 +126,6 @@ class Plant:
         self.reset(np.zeros(self.model.n))
 
     # ------------------------------------------------------------------ set-up
-    def _map_links(self) -> None:
-        """pybullet link index ↔ URDF link name; joint index per model joint."""
-        p, cid = self._p, self._cid
-        base = p.getBodyInfo(self.body, physicsClientId=cid)[0].decode()
-        self.link_index: dict[str, int] = {base: -1}
-        joint_index: dict[str, int] = {}
-        for i in range(p.getNumJoints(self.body, physicsClientId=cid)):
-            info = p.getJointInfo(self.body, i, physicsClientId=cid)
-            joint_index[info[1].decode()] = i
-            self.link_index[info[12].decode()] = i
-        missing = [n for n in self.model.joint_names if n not in joint_index]
-        if missing:
-            raise SimError(f"pybullet body lacks joints {', '.join(missing)}")
-        self._idx = [joint_index[n] for n in self.model.joint_names]
-        unknown = [n for n in self.link_index if n not in self.model.links]
-        if unknown:  # pragma: no cover
-            raise SimError(f"pybullet body has links the model lacks: {', '.join(unknown)}")
-        self.link_name = {i: n for n, i in self.link_index.items()}
-        colliding = {-1 if d[1] == -1 else d[1] for d in
-                     p.getCollisionShapeData(self.body, -1, physicsClientId=cid)}
-        for i in range(p.getNumJoints(self.body, physicsClientId=cid)):
-            if p.getCollisionShapeData(self.body, i, physicsClientId=cid):
-                colliding.add(i)
-        self.collision_links: tuple[str, ...] = tuple(
-            n for n in self.model.links if self.link_index[n] in colliding)
-
     def link_label(self, name: str) -> int:
         """Ground-truth label of robot link ``name``: its index in ``model.links`` + 1."""
         return self.model.links.index(name) + 1

@@ -154,6 +154,13 @@ def _placed(link_poses: np.ndarray, body_poses: np.ndarray, as_set: bool,
 
 
 @njit(cache=True)
+def _scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The closest points (3 each), the GJK's scratch (:func:`convex_distance.workspace`)
+    and an obstacle's rotation and translation (3×3, 3), reused over a query's pairs."""
+    return np.empty(3), np.empty(3), cd.workspace(), np.empty((3, 3)), np.empty(3)
+
+
+@njit(cache=True)
 def link_obstacle_distances(link_poses: np.ndarray, body_poses: np.ndarray, as_set: bool,
                             r_kind: np.ndarray, r_params: np.ndarray, r_radius: np.ndarray,
                             r_local: np.ndarray, r_owner: np.ndarray, r_frame: np.ndarray,
@@ -190,11 +197,7 @@ def link_obstacle_distances(link_poses: np.ndarray, body_poses: np.ndarray, as_s
     # pairs nearest first by their lower bound; once a pair's bound (or GJK's own lower
     # bound) passes the best distance of its link × obstacle so far, it cannot be that
     # pair's least
-    pa = np.empty(3)
-    pb = np.empty(3)
-    work = np.zeros((15, 4))  # convex_distance.workspace()
-    Rb = np.empty((3, 3))
-    tb = np.empty(3)
+    pa, pb, work, Rb, tb = _scratch()
     for ij in np.argsort(gap):
         i = ij // no
         j = ij % no
@@ -251,11 +254,7 @@ def least_link_obstacle_distances(link_poses: np.ndarray, body_poses: np.ndarray
     Ra, ta, To, gap = _placed(link_poses, body_poses, as_set, r_kind, r_params, r_radius,
                               r_local, r_frame, r_bound, o_kind, o_params, o_radius, o_local,
                               o_frame, o_bound)
-    pa = np.empty(3)
-    pb = np.empty(3)
-    work = np.zeros((15, 4))  # convex_distance.workspace()
-    Rb = np.empty((3, 3))
-    tb = np.empty(3)
+    pa, pb, work, Rb, tb = _scratch()
     n = gap.shape[0]
     overlapping = False
     # first every pair whose bounding boxes touch: a core overlap must be found before

@@ -49,3 +49,17 @@ def test_bad_jobs_is_one_line_exit_2() -> None:
                        capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert r.returncode == 2
     assert r.stderr.strip() == "hri warm-up: error: --jobs 0: must be at least 1"
+
+
+def test_a_blind_warm_up_replay_fails_loudly() -> None:
+    """A replay that saw no obstacle, or computed no ground truth, would leave kernels
+    to compile on the first real run: the warm-up refuses it, naming the run."""
+    def summary(clear: float | None, truth: float | None) -> dict:
+        return {"log": "exp1.mcap", "runs": {"avoidance": {
+            "min_link_clearance_m": clear, "true_min_robot_obstacle_distance_m": truth}}}
+
+    warmup._check_obstacles(summary(0.1, 0.2), "replay")
+    with pytest.raises(warmup.WarmupError, match=r"replay \(avoidance\) saw no obstacle"):
+        warmup._check_obstacles(summary(None, 0.2), "replay")
+    with pytest.raises(warmup.WarmupError, match=r"\(avoidance\) computed no ground-truth"):
+        warmup._check_obstacles(summary(0.1, None), "replay")

@@ -70,3 +70,30 @@ def test_bytes_are_the_message_data(lay: Layout, source, outdir: Path) -> None: 
             assert n <= got[topic] <= n + other, topic
     if not linear:  # a few records in all, not a record header per message
         assert sum(got.values()) - sum(want.values()) <= other < 31 * n
+
+
+@pytest.mark.parametrize("where", ["past the chunk", "inside another record"])
+def test_a_message_index_off_its_chunk_is_refused(source, outdir: Path, where: str) -> None:
+    """An index entry (official writer's layout) pointing past its chunk, or into the
+    record of the message before: one error naming the file, not a wrong size."""
+    import struct
+
+    from mcap.reader import make_reader
+
+    from hri_tools.logs.errors import LogFormatError
+
+    path = write_layout(source, outdir / f"badindex-{where[:4]}.mcap", Layout("all"))
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    data = bytearray(path.read_bytes())
+    # a MessageIndex record (opcode 7) with two entries or more: (log time, offset) each
+    ci, at = next((c, at) for c in summary.chunk_indexes
+                  for at in sorted(c.message_index_offsets.values())
+                  if struct.unpack_from("<I", data, at + 9 + 2)[0] >= 32)
+    assert data[at] == 0x07
+    first = struct.unpack_from("<Q", data, at + 15 + 8)[0]
+    bad = ci.uncompressed_size + 100 if where == "past the chunk" else first + 1
+    struct.pack_into("<Q", data, at + 15 + 16 + 8, bad)  # the second entry's offset
+    path.write_bytes(bytes(data))
+    with pytest.raises(LogFormatError, match=rf"{path.name}: bad message index"):
+        log_info(path)

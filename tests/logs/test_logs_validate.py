@@ -280,10 +280,11 @@ def test_claimed_sizes_stay_within_a_memory_limit(tmp_path: Path) -> None:
 @pytest.mark.parametrize("q", [(1e200, 0.0, 0.0, 0.0), (1e-200, 0.0, 0.0, 0.0),
                                (0.0, 0.0, 0.0, 0.0), (2e6, 0.0, 0.0, 0.0)])
 def test_quaternion_norm_is_scaled_and_bounded(q: tuple[float, ...]) -> None:
+    """The norm neither overflows (1e200) nor underflows (1e-200) before the bounds."""
     with pytest.raises(val.BadValueError, match=r"quaternion norm|zero quaternion"):
         val.pose7((0.0, 0.0, 0.0, *q))
-    assert val.quaternion_norm(np.array(q)) == pytest.approx(abs(q[0]), rel=1e-12)
-    val.pose7((0.0, 0.0, 0.0, 3e5, 0.0, 0.0, 4e5))  # norm 5e5: accepted
+    assert val.pose7((0.0, 0.0, 0.0, 3e5, 0.0, 0.0, 4e5)) == 5e5  # accepted, its norm
+    assert val.pose7((0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-6)) == 1e-6  # the lower bound
 
 
 def test_a_decoder_value_error_is_a_one_line_format_error(monkeypatch: pytest.MonkeyPatch

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pybullet_data
 import pytest
+from sim_bodies import ball_in_pedestal, block_in_pedestal, box, sphere
 
 from hri_tools.config import RobotConfig
 from hri_tools.robot import load_robot
@@ -72,20 +73,11 @@ def test_stand_in_with_the_operator_matches_pybullet():
 def test_penetration_depth_exact_for_a_sphere_and_from_pybullet_inside_a_core():
     plant = Plant("kinematic")
     plant.reset(np.zeros(plant.model.n))
-    # the pedestal: a 0.26 × 0.26 × 0.9 m box at the origin; a 0.05 m sphere 0.02 m in
-    ball = make_body(plant.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
-                     np.array([0.16, 0.0, 0.5]))
-    plant.add_obstacle("ball", [ball])
-    # a box whose centre is inside the pedestal: the cores overlap
-    block = make_body(plant.bullet, "box", {"halfExtents": [0.05, 0.05, 0.05]}, [1, 0, 0, 1],
-                      np.array([0.1, 0.0, 0.3]))
-    plant.add_obstacle("block", [block])
+    plant.add_obstacle("ball", [ball_in_pedestal(plant)])
+    plant.add_obstacle("block", [block_in_pedestal(plant)])
     # one obstacle of both: the sphere's exact −0.02 m must not hide the block's overlap
-    both = [make_body(plant.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
-                      np.array([-0.16, 0.0, 0.5])),
-            make_body(plant.bullet, "box", {"halfExtents": [0.05, 0.05, 0.05]}, [1, 0, 0, 1],
-                      np.array([-0.1, 0.0, 0.7]))]
-    plant.add_obstacle("both", both)
+    plant.add_obstacle("both", [sphere(plant, 0.05, (-0.16, 0.0, 0.5)),
+                                box(plant, 0.05, (-0.1, 0.0, 0.7))])
     try:
         fast = plant.closest_distances()
         ref = plant.closest_distances(method="pybullet")
@@ -105,9 +97,7 @@ def test_penetration_depth_exact_for_a_sphere_and_from_pybullet_inside_a_core():
 def test_beyond_the_range_is_inf_as_in_pybullet():
     plant = Plant("kinematic")
     plant.reset(np.zeros(plant.model.n))
-    ball = make_body(plant.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
-                     np.array([1.5, 0.0, 1.0]))
-    plant.add_obstacle("ball", [ball])
+    plant.add_obstacle("ball", [sphere(plant, 0.05, (1.5, 0.0, 1.0))])
     try:
         for r in (0.3, 1.0, 5.0):
             fast, ref = plant.closest_distances(r), plant.closest_distances(r, method="pybullet")

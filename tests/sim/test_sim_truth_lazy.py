@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from sim_bodies import ball_in_pedestal, block_in_pedestal
 
 from hri_tools.geometry import quaternion as quat
 from hri_tools.sim._bullet import Bullet
@@ -206,11 +207,8 @@ def test_least_distances_leave_overlapping_cores_to_pybullet():
     scene = Scene([], mode="kinematic", noise=False, rgb=False)
     plant = scene.plant
     plant.reset(np.zeros(plant.model.n))
-    ball = make_body(plant.bullet, "sphere", {"radius": 0.05}, [1, 0, 0, 1],
-                     np.array([0.16, 0.0, 0.5]))
-    plant.add_obstacle("ball", [ball])
-    block = make_body(plant.bullet, "box", {"halfExtents": [0.05, 0.05, 0.05]}, [1, 0, 0, 1],
-                      np.array([0.1, 0.0, 0.3]))
+    plant.add_obstacle("ball", [ball_in_pedestal(plant)])
+    block = block_in_pedestal(plant)
     try:
         d = scene.closest_distances()
         least = scene.least_distances({"base_link"})
