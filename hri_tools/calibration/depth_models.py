@@ -177,6 +177,18 @@ def _reject(reason: str) -> DepthFix:
     return DepthFix(np.full(3, np.nan), float("nan"), 0, reason)
 
 
+def _median(x: Array) -> float:
+    """``np.median`` of a 1-D array, the same float (the middle of the sorted values, or
+    the mean of the two middle ones; NaN if any is NaN) without its general machinery
+    (a fit takes about 46 of them per frame)."""
+    s = np.sort(x)
+    n = len(s)
+    if n == 0 or s[-1] != s[-1]:  # empty, or a NaN (sorted last)
+        return float("nan")
+    h = n // 2
+    return float(s[h]) if n % 2 else float((s[h - 1] + s[h]) / 2.0)
+
+
 def target_from_depth(depth: ArrayLike, depth_camera: PinholeCamera, rgb_camera: PinholeCamera,
                       T_cd: ArrayLike, u: float, v: float, area: float, radius: float, *,
                       axial_sigma: tuple[float, float] = (0.0012, 0.0019),
@@ -231,7 +243,7 @@ def target_from_depth(depth: ArrayLike, depth_camera: PinholeCamera, rgb_camera:
         zs = z[ok]
         if it == 0:
             # centre the search on the measured surface, not the area guess
-            z_surf = float(np.median(zs))
+            z_surf = _median(zs)
             lam = max((z_surf + radius - p_dc[2]) / g[2], radius * 1.01)
             c = lam * g + p_dc
         keep = np.abs(zs - (c[2] - radius)) < max(2.0 * radius, 0.1 * c[2])
@@ -249,8 +261,9 @@ def target_from_depth(depth: ArrayLike, depth_camera: PinholeCamera, rgb_camera:
             e = dist - radius
             jac = -(diff @ g) / np.maximum(dist, 1e-12)
             if j >= 3 and use.sum() > 5:
-                mad = 1.4826 * np.median(np.abs(e[use] - np.median(e[use])))
-                use = np.abs(e - np.median(e[use])) <= max(3.0 * mad, 1e-4)
+                med = _median(e[use])
+                mad = 1.4826 * _median(np.abs(e[use] - med))
+                use = np.abs(e - med) <= max(3.0 * mad, 1e-4)
             jj = float(jac[use] @ jac[use])
             if jj <= 0:
                 return _reject("depth_mismatch")

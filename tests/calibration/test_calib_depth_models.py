@@ -110,3 +110,19 @@ def test_depth_model_rejections():
     assert fix.reason == "depth_mismatch"
     off = target_from_depth(empty, DEPTH, RGB, T_cd, 1.0, 1.0, det.area, RADIUS)
     assert off.reason == "outside_depth_image"
+
+
+def test_the_fits_median_is_numpys_to_the_bit():
+    """The depth fit's median (``depth_models._median``) gives ``np.median``'s float on
+    odd and even lengths, repeated values and NaN, on seeded draws."""
+    from hri_tools.calibration.depth_models import _median
+
+    rng = np.random.default_rng(7)
+    for n in (1, 2, 3, 4, 5, 50, 51, 400, 401):
+        for x in (rng.normal(size=n), rng.integers(0, 3, size=n).astype(float) * 0.1,
+                  rng.normal(size=n) * 1e-3 + 2.7):
+            assert _median(x) == float(np.median(x)), n
+            assert np.float64(_median(x)).tobytes() == np.median(x).tobytes(), n
+    x = rng.normal(size=9)
+    x[4] = np.nan
+    assert np.isnan(_median(x)) and np.isnan(np.median(x))
