@@ -71,6 +71,16 @@ def test_the_child_ignores_ctrl_c() -> None:
     np.testing.assert_array_equal(child.result(), _value(3))
 
 
+def _ended(pid: int) -> bool:
+    """Whether process ``pid`` has ended: gone, or a zombie (ended, not yet reaped by
+    the process that adopted it: here PID 1 reaps orphans up to 2 s later)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except (FileNotFoundError, ProcessLookupError):  # gone (before or while reading)
+        return True
+
+
 def test_a_child_ends_when_its_caller_is_killed(tmp_path) -> None:
     """The caller killed outright (SIGKILL: no handler runs): its child gets SIGTERM
     (it would sleep a minute otherwise; no pipe of this test is left open to it)."""

@@ -33,7 +33,12 @@ class Session:
     states: list[bytes] = field(default_factory=list)
 
 
-async def _session(port: int, topics: list[str], quiet_s: float, limit_s: float) -> Session:
+#: The playback state opcode (server to client) and its ``Ended`` status.
+STATE_OP, ENDED = 5, 3
+
+
+async def _session(port: int, topics: list[str], quiet_s: float, limit_s: float,
+                   expect: dict[str, int] | None, after_end_s: float) -> Session:
     import websockets
 
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL],
@@ -50,9 +55,12 @@ async def _session(port: int, topics: list[str], quiet_s: float, limit_s: float)
             {"id": i, "channelId": channels[t]["id"]} for i, t in subs.items()]}))
         s = Session(info, channels, {t: [] for t in topics})
         deadline = time.monotonic() + limit_s
+        ended = False
         while time.monotonic() < deadline:
+            done = ended and (expect is None or all(
+                len(s.messages[t]) >= n for t, n in expect.items()))
             try:
-                m = await asyncio.wait_for(ws.recv(), quiet_s)
+                m = await asyncio.wait_for(ws.recv(), after_end_s if done else quiet_s)
             except (TimeoutError, asyncio.TimeoutError):
                 break
             except websockets.ConnectionClosed:
@@ -69,14 +77,18 @@ async def _session(port: int, topics: list[str], quiet_s: float, limit_s: float)
                 s.times.append(struct.unpack_from("<Q", m, 1)[0])
             else:
                 s.states.append(bytes(m))
+                ended = ended or (m[0] == STATE_OP and m[1] == ENDED)
         return s
 
 
-def listen(port: int, topics: list[str], *, quiet_s: float = 2.0, limit_s: float = 60.0
-           ) -> Session:
+def listen(port: int, topics: list[str], *, quiet_s: float = 2.0, limit_s: float = 60.0,
+           expect: dict[str, int] | None = None, after_end_s: float = 0.3) -> Session:
     """Connect, subscribe to ``topics`` and collect until ``quiet_s`` without a message
-    (or the server closes)."""
-    return asyncio.run(_session(port, topics, quiet_s, limit_s))
+    (or the server closes). Once the playback state says ``Ended`` and each topic of
+    ``expect`` has at least its count (the messages and the states come through two
+    queues of the server, in no fixed order between them), ``after_end_s`` of quiet
+    ends it: anything the server still sends within that comes too."""
+    return asyncio.run(_session(port, topics, quiet_s, limit_s, expect, after_end_s))
 
 
 class Server:

@@ -33,7 +33,9 @@ def _schemas(path: Path) -> dict[str, tuple[str, str, bytes, str]]:
 def test_a_client_receives_the_logs_messages_as_the_file_holds_them(server_proc):
     srv = server_proc("view", LOG, "--port", "0", "--speed", "4")
     port = srv.port()
-    s = listen(port, TOPICS)
+    # until the playback ends with every message of the file in (then 0.3 s more)
+    s = listen(port, TOPICS, expect={t: len(_file_messages(LOG, t)) if t != "/tf_static"
+                                     else 1 for t in TOPICS})
     code, out, err = srv.interrupt()
     assert code == 0, err
     assert "stopped: sent" in out and not err.strip()

@@ -126,7 +126,7 @@ async def _pause_then_seek(port: int) -> dict[str, list]:
                 elif isinstance(m, bytes) and m[0] == 5:
                     seen["states"].append(_state(m))
 
-        await read(1.0)
+        await read(0.6)  # the first subscription settles in 0.3 s, then 200 /tf a second
         seen["before_pause"] = [len(seen["tf"])]
         await ws.send(_control(1, 2.0, None, b"pause-1"))
         await read(0.3)
@@ -134,7 +134,7 @@ async def _pause_then_seek(port: int) -> dict[str, list]:
         await read(0.5)
         seen["after_wait"] = [len(seen["tf"])]
         await ws.send(_control(0, 2.0, 3_000_000_000, b"seek-1"))
-        await read(1.0)
+        await read(0.6)
     return seen
 
 
@@ -244,7 +244,7 @@ def test_a_pause_sent_before_subscribing_holds_the_playback_paused():
         await ws.send(_control(1, 2.0, None, b"pause-0"))
         await read(0.2)
         await subscribe("/tf")
-        await read(1.2)  # beyond the first subscription's settle time (0.3 s)
+        await read(0.8)  # beyond the first subscription's settle time (0.3 s)
         before_play.append(len(events))
         await ws.send(_control(0, 2.0, None, b"play-1"))
         await read(0.6)

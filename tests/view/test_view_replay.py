@@ -105,12 +105,12 @@ def test_hri_view_serves_an_output_folder(live, server_proc):
     _, out, _ = live
     srv = server_proc("view", out, "--port", "0", "--speed", "20")
     port = srv.port()
-    s = listen(port, ["/replay/obstacles", "/tf"])
-    code, stdout, _ = srv.interrupt()
-    assert code == 0 and str(out / "replay.mcap") in stdout
     with open(out / "replay.mcap", "rb") as f:
         want = [(m.log_time, m.data) for _, _, m in
                 make_reader(f).iter_messages(topics=["/replay/obstacles"], log_time_order=True)]
+    s = listen(port, ["/replay/obstacles", "/tf"], expect={"/replay/obstacles": len(want)})
+    code, stdout, _ = srv.interrupt()
+    assert code == 0 and str(out / "replay.mcap") in stdout
     assert s.messages["/replay/obstacles"] == want
 
 
