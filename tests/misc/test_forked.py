@@ -99,11 +99,9 @@ def test_a_child_ends_when_its_caller_is_killed(tmp_path) -> None:
     pid = int(pid_file.read_text())
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline:
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
+        if _ended(pid):
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     else:
         os.kill(pid, signal.SIGKILL)
         raise AssertionError(f"the child {pid} outlived its caller")
