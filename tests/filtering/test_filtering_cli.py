@@ -8,8 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cli.common import run as run_cli
-from cli.main import hri
 from hri_tools.calibration import Extrinsics as CalExtrinsics
 from hri_tools.calibration import save_extrinsics, t_cd_from_offset
 from hri_tools.config import Config
@@ -27,27 +25,13 @@ FIXTURES = sorted(p for p in (ROOT / "fixtures").glob("*.mcap")
 assert FIXTURES, f"no fixture logs in {ROOT / 'fixtures'}"  # a hard dependency: fail, never skip
 
 
-@pytest.fixture
-def _run(capsys, monkeypatch):
-    """Run ``hri ARGS`` in-process through the real error mapping; (code, out, err)."""
-
-    def run(*args: str) -> tuple[int, str, str]:
-        capsys.readouterr()
-        monkeypatch.setattr("sys.argv", ["hri", *args])
-        code = run_cli(hri)
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
-
-
 @pytest.fixture(scope="module")
 def log(tmp_path_factory, small_log) -> Path:
     return small_log(tmp_path_factory.mktemp("f") / "small.mcap", FIXTURES[0], n=4)
 
 
-def test_filter_json_summary(_run, log: Path) -> None:
-    code, out, err = _run("filter", str(log), "--method", "ellipsoids", "--json")
+def test_filter_json_summary(hri_cli, log: Path) -> None:
+    code, out, err = hri_cli("filter", str(log), "--method", "ellipsoids", "--json")
     assert code == 0, err
     d = json.loads(out)
     assert d["method"] == "ellipsoids" and d["filtered"] == 4 and d["skipped"] == 0
@@ -57,10 +41,10 @@ def test_filter_json_summary(_run, log: Path) -> None:
     assert d["ms_per_frame"]["median"] > 0
 
 
-def test_filter_writes_an_mcap_with_clouds_and_labels(_run, log: Path, tmp_path: Path,
+def test_filter_writes_an_mcap_with_clouds_and_labels(hri_cli, log: Path, tmp_path: Path,
                                                       robot) -> None:
     out = tmp_path / "out.mcap"
-    code, _, err = _run("filter", str(log), "-o", str(out), "--json")
+    code, _, err = hri_cli("filter", str(log), "-o", str(out), "--json")
     assert code == 0, err
     with LogReader(out) as r:
         for t in (LABELS_TOPIC, OBSTACLES_TOPIC, ROBOT_TOPIC, schemas.DEPTH_TOPIC,
@@ -81,22 +65,22 @@ def test_filter_writes_an_mcap_with_clouds_and_labels(_run, log: Path, tmp_path:
                 lab.robot_mask(expected)].astype(np.float32)))
 
 
-def test_filter_writes_a_ply(_run, log: Path, tmp_path: Path) -> None:
+def test_filter_writes_a_ply(hri_cli, log: Path, tmp_path: Path) -> None:
     import open3d as o3d
 
     out = tmp_path / "frame.ply"
-    code, _, err = _run("filter", str(log), "-o", str(out), "--frame", "1", "--json")
+    code, _, err = hri_cli("filter", str(log), "-o", str(out), "--frame", "1", "--json")
     assert code == 0, err
     pcd = o3d.io.read_point_cloud(str(out))
-    d = json.loads(_run("filter", str(log), "--json", "--max-frames", "2")[1])
+    d = json.loads(hri_cli("filter", str(log), "--json", "--max-frames", "2")[1])
     assert len(pcd.points) > 1000 and pcd.has_colors()
     assert len(pcd.points) < d["pixels"]["robot"] + d["pixels"]["kept"] + \
         d["pixels"]["out_of_reach"]
 
 
-def test_compare_json_and_plot(_run, log: Path, tmp_path: Path) -> None:
+def test_compare_json_and_plot(hri_cli, log: Path, tmp_path: Path) -> None:
     png = tmp_path / "cmp.png"
-    code, out, err = _run("filter", str(log), "--compare", "--json", "--plot", str(png),
+    code, out, err = hri_cli("filter", str(log), "--compare", "--json", "--plot", str(png),
                           "--brute-frames", "2")
     assert code == 0, err
     d = json.loads(out)
@@ -108,44 +92,44 @@ def test_compare_json_and_plot(_run, log: Path, tmp_path: Path) -> None:
         assert 0 <= r["false_removal_rate_near"] <= 1
     assert rows["spheres"]["recall"] >= 0.99
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    code, out, _ = _run("filter", str(log), "--compare")
+    code, out, _ = hri_cli("filter", str(log), "--compare")
     assert code == 0 and "spheres" in out and "cylinders" in out
 
 
-def test_shapes_plot(_run, log: Path, tmp_path: Path) -> None:
+def test_shapes_plot(hri_cli, log: Path, tmp_path: Path) -> None:
     png = tmp_path / "shapes.png"
-    code, _, err = _run("filter", str(log), "--plot", str(png), "--max-frames", "1")
+    code, _, err = hri_cli("filter", str(log), "--plot", str(png), "--max-frames", "1")
     assert code == 0, err
     assert png.stat().st_size > 10_000
 
 
-def test_extrinsics_file_and_missing_extrinsics(_run, tmp_path: Path, small_log) -> None:
+def test_extrinsics_file_and_missing_extrinsics(hri_cli, tmp_path: Path, small_log) -> None:
     bare = small_log(tmp_path / "bare.mcap", FIXTURES[0], n=2, tf_static=False,
                      ground_truth=False)
-    code, out, err = _run("filter", str(bare))
+    code, out, err = hri_cli("filter", str(bare))
     assert code == 2 and "no extrinsics" in err and len(err.strip().splitlines()) == 1
     with LogReader(FIXTURES[0]) as r:
         T_bd = log_extrinsics(r).T_bd
     T_cd = t_cd_from_offset()
     path = save_extrinsics(tmp_path / "ext.yaml",
                            CalExtrinsics(T_bd @ np.linalg.inv(T_cd), T_cd))
-    code, out, err = _run("filter", str(bare), "--extrinsics", str(path), "--json")
+    code, out, err = hri_cli("filter", str(bare), "--extrinsics", str(path), "--json")
     assert code == 0, err
     d = json.loads(out)
     assert d["extrinsics"]["source"] == "file" and d["filtered"] == 2
 
 
-def test_skipped_frames_are_counted(_run, tmp_path: Path, small_log) -> None:
+def test_skipped_frames_are_counted(hri_cli, tmp_path: Path, small_log) -> None:
     with LogReader(FIXTURES[0]) as r:
         stamps = [f.stamp_ns for f in r.images(schemas.DEPTH_TOPIC)][:5]
     gapped = small_log(tmp_path / "gap.mcap", FIXTURES[0], n=5,
                        joint_gap=(stamps[2] - 40_000_000, stamps[2] + 40_000_000))
-    code, out, err = _run("filter", str(gapped), "--json")
+    code, out, err = hri_cli("filter", str(gapped), "--json")
     assert code == 0, err
     d = json.loads(out)
     assert d["skipped"] >= 1 and d["filtered"] + d["skipped"] == 5
     assert all(k.startswith("joint state") for k in d["skipped_reasons"])
-    code, out, _ = _run("filter", str(gapped))
+    code, out, _ = hri_cli("filter", str(gapped))
     assert "skipped" in out
 
 
@@ -154,13 +138,13 @@ def test_skipped_frames_are_counted(_run, tmp_path: Path, small_log) -> None:
     (["-o", "out.txt"], ".mcap, .ply or .pcd"),
     (["--frame", "99", "-o", "x.ply"], "frame 99"),
 ])
-def test_bad_arguments_exit_2(_run, log: Path, tmp_path: Path, args: list[str],
+def test_bad_arguments_exit_2(hri_cli, log: Path, tmp_path: Path, args: list[str],
                               needle: str) -> None:
     args = [str(tmp_path / a) if a.endswith((".txt", ".ply")) else a for a in args]
-    code, _, err = _run("filter", str(log), *args)
+    code, _, err = hri_cli("filter", str(log), *args)
     assert code == 2 and needle in err
 
 
-def test_missing_log_exit_2(_run, tmp_path: Path) -> None:
-    code, _, err = _run("filter", str(tmp_path / "nope.mcap"))
+def test_missing_log_exit_2(hri_cli, tmp_path: Path) -> None:
+    code, _, err = hri_cli("filter", str(tmp_path / "nope.mcap"))
     assert code == 2 and "nope.mcap" in err

@@ -17,8 +17,6 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from cli.common import run as run_cli
-from cli.main import hri
 from hri_tools import config
 from hri_tools.filtering.export import OBSTACLES_TOPIC, ROBOT_TOPIC
 from hri_tools.logs import schemas
@@ -31,20 +29,6 @@ from mcap_tf_tree import edges_at, parents, pose_in, read_mcap, stamp_ns, urdf_l
 FIXTURE = sorted(p for p in (ROOT / "fixtures").glob("*.mcap")
                  if not p.stem.endswith("_closed_loop"))[0]
 Q_READY = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.02, 0.02]
-
-
-@pytest.fixture
-def _run(capsys, monkeypatch):
-    """Run ``hri ARGS`` in-process through the real error mapping; (code, out, err)."""
-
-    def run(*args: str) -> tuple[int, str, str]:
-        capsys.readouterr()
-        monkeypatch.setattr("sys.argv", ["hri", *args])
-        code = run_cli(hri)
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 @pytest.fixture(scope="module")
@@ -109,18 +93,18 @@ def urdf_meshes(text: str) -> list[str]:
     return [el.attrib["filename"] for el in ET.fromstring(text).iter("mesh")]
 
 
-def test_stand_in_filter_output_is_foxglove_ready(_run, small_log, tmp_path):
+def test_stand_in_filter_output_is_foxglove_ready(hri_cli, small_log, tmp_path):
     log = small_log(tmp_path / "small.mcap", FIXTURE, n=3)
     out = tmp_path / "out.mcap"
-    code, _, err = _run("filter", str(log), "-o", str(out), "--json")
+    code, _, err = hri_cli("filter", str(log), "-o", str(out), "--json")
     assert code == 0, err
     _check(out, load_robot())
 
 
-def test_panda_filter_output_is_foxglove_ready(_run, panda, tmp_path):
+def test_panda_filter_output_is_foxglove_ready(hri_cli, panda, tmp_path):
     profile, log = panda
     out = tmp_path / "out.mcap"
-    code, _, err = _run("filter", str(log), "--config", str(profile), "-o", str(out), "--json")
+    code, _, err = hri_cli("filter", str(log), "--config", str(profile), "-o", str(out), "--json")
     assert code == 0, err
     model = load_robot(config.load(profile).robot)
     assert model.root == "panda_link0"
