@@ -193,7 +193,8 @@ def target_from_depth(depth: ArrayLike, depth_camera: PinholeCamera, rgb_camera:
                       T_cd: ArrayLike, u: float, v: float, area: float, radius: float, *,
                       axial_sigma: tuple[float, float] = (0.0012, 0.0019),
                       window: float = 0.8, iterations: int = 3,
-                      max_disagreement: float = 0.15) -> DepthFix:
+                      max_disagreement: float = 0.15,
+                      area_guess: ArrayLike | None = None) -> DepthFix:
     """Target centre from the depth image at the centroid, corrected by the radius.
 
     The centre lies on the RGB centroid's ray, p_c = λ d̂ (d̂ from
@@ -206,11 +207,15 @@ def target_from_depth(depth: ArrayLike, depth_camera: PinholeCamera, rgb_camera:
     metres, 0 = no reading. σ_z(z) = a + b (z − 0.4)² bounds the range σ below.
     Rejected (``depth_mismatch``) when the range differs from the area model's by
     more than ``max_disagreement`` (relative): the depth pixels are not the target.
+    ``area_guess``: that area model's centre (:func:`target_from_area_exact` of this
+    detection), when the caller computed it for many detections at once (the same
+    floats); None: computed here.
     """
     img = np.asarray(depth, dtype=float)
     T_dc = invert(np.asarray(T_cd, dtype=float))
     R_dc, p_dc = T_dc[:3, :3], T_dc[:3, 3]
-    p0 = target_from_area_exact(rgb_camera, [u], [v], [area], radius)[0]
+    p0 = (target_from_area_exact(rgb_camera, [u], [v], [area], radius)[0]
+          if area_guess is None else np.asarray(area_guess, dtype=float))
     lam = float(np.linalg.norm(p0))
     if not np.isfinite(lam) or lam <= radius:
         return _reject("bad_area")

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from hri_tools.calibration.depth_models import target_from_depth
+from hri_tools.calibration.depth_models import target_from_area_exact, target_from_depth
 from hri_tools.calibration.detection import DetectorParams, detect_target
 from hri_tools.calibration.errors import DetectionError, ObservationError
 from hri_tools.calibration.kinematics import moving_joints
@@ -167,6 +167,11 @@ def depth_fixes(reader: LogReader, topic: str, depth_camera: PinholeCamera,
     p_cam = np.full((len(table), 3), np.nan)
     sigma = np.full(len(table), np.nan)
     fail: dict[int, str] = {}
+    # the area model's centres, each the fit's start, for every usable frame at once
+    guess = np.full((len(table), 3), np.nan)
+    if len(idx):
+        guess[idx] = target_from_area_exact(rgb_camera, table.uva[idx, 0], table.uva[idx, 1],
+                                            table.uva[idx, 2], radius)
     for k, (_, f) in enumerate(reader.decoded(topic)):
         if progress is not None:
             progress(done + k + 1, total)
@@ -188,7 +193,7 @@ def depth_fixes(reader: LogReader, topic: str, depth_camera: PinholeCamera,
                 depth_m = d.astype(float) * metres_per_unit(d, where)
             u, v, a = table.uva[i]
             fix = target_from_depth(depth_m, depth_camera, rgb_camera, T_cd, u, v, a, radius,
-                                    axial_sigma=axial_sigma)
+                                    axial_sigma=axial_sigma, area_guess=guess[i])
             best[i] = dt
             if fix.ok:
                 p_cam[i], sigma[i] = fix.p_cam, fix.range_sigma

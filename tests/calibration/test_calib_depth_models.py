@@ -82,6 +82,24 @@ def test_depth_model_recovers_the_centre(k, rng):
         assert fix.range_sigma > 0
 
 
+def test_an_area_guess_from_many_detections_gives_the_same_fix(rng):
+    """``area_guess`` (what the log reader computes for every frame at once) is the
+    centre the fit would compute from the detection alone: the same fix, to the bit."""
+    T_cd = t_cd_from_offset([0.025, 0.0, 0.0])
+    dets = [detect_target(render_rgb(c)) for c in CENTRES]
+    guesses = target_from_area_exact(RGB, [d.u for d in dets], [d.v for d in dets],
+                                     [d.area for d in dets], RADIUS)
+    for c, det, guess in zip(CENTRES, dets, guesses, strict=True):
+        depth = render_depth(c - T_cd[:3, 3], sigma=0.004, rng=rng)
+        alone = target_from_depth(depth, DEPTH, RGB, T_cd, det.u, det.v, det.area, RADIUS)
+        given = target_from_depth(depth, DEPTH, RGB, T_cd, det.u, det.v, det.area, RADIUS,
+                                  area_guess=guess)
+        assert alone.ok, alone.reason
+        assert (given.reason, given.n_pixels, given.range_sigma) == \
+            (alone.reason, alone.n_pixels, alone.range_sigma)
+        assert given.p_cam.tobytes() == alone.p_cam.tobytes()
+
+
 def test_depth_model_maps_through_a_general_t_cd():
     from hri_tools.geometry.transforms import euler_zyx_to_matrix, homogeneous
 
