@@ -89,7 +89,7 @@ def run_batch(fn: Callable[[T], R], items: Sequence[T], *, jobs: int = 1,
                 progress(k, total)
         return out
     results: list[Any] = [None] * total
-    ctx = multiprocessing.get_context("spawn")  # pybullet and numba prefer fresh processes
+    ctx = _context(fn)
     work = functools.partial(_guarded, fn)
     with ProcessPoolExecutor(max_workers=min(jobs, total), mp_context=ctx) as pool:
         futures = {pool.submit(work, item): k for k, item in enumerate(items)}
@@ -103,6 +103,20 @@ def run_batch(fn: Callable[[T], R], items: Sequence[T], *, jobs: int = 1,
                 fut.cancel()
             raise
     return results
+
+
+def _context(fn: Callable[[Any], Any]) -> Any:
+    """The pool's processes: forked from a fresh server process that has imported
+    ``fn``'s module once (``forkserver``: no thread, no pybullet client, no numba
+    thread pool to inherit), so that each worker starts without the imports; a fresh
+    interpreter each (``spawn``) where there is no fork server (Windows). The server
+    lives as long as this process: later pools' workers see its environment and
+    limits as they were at the first pool (docs/replay.md, "Many logs")."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload([fn.__module__])
+    return ctx
 
 
 def _run_dask(fn: Callable[[T], R], items: Sequence[T], address: str,

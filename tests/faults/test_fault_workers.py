@@ -48,7 +48,7 @@ def test_dask_errors_come_back_as_one_line():
     from dask import distributed  # a hard dependency: fail, never skip
 
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, \
+                                  dashboard_address=":0") as cluster, \
             pytest.raises(WorkerInputError, match=r"^item1\.mcap: odd$"):
         run_batch(work, [2, 1], dask_address=cluster.scheduler_address)
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import sys
+
 import pytest
 
 from hri_tools.replay.batch import BatchError, run_batch
@@ -22,6 +25,19 @@ def test_serial_pool_and_order():
     assert run_batch(work, items, jobs=2) == serial
 
 
+def parent(_: int) -> int:
+    """The worker's parent process (module level: picklable)."""
+    return os.getppid()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a fork server: Linux")
+def test_pool_workers_fork_from_one_server():
+    """docs/replay.md, "Many logs": the workers are children of one fork server, not of
+    this process (as fresh interpreters would be), and a second pool's too."""
+    parents = set(run_batch(parent, [1, 2, 3], jobs=2) + run_batch(parent, [1, 2], jobs=2))
+    assert len(parents) == 1 and os.getpid() not in parents
+
+
 def test_progress_counts_every_item():
     seen = []
     run_batch(work, [1, 2, 3], progress=lambda d, t: seen.append((d, t)))
@@ -38,7 +54,7 @@ def test_dask_local_cluster_gives_the_same_results():
 
     items = [3, 1, 2]
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         got = run_batch(work, items, dask_address=cluster.scheduler_address)
     assert got == run_batch(work, items)
 

@@ -89,7 +89,7 @@ def test_jobs_and_dask_give_the_serial_results(closed_loop_log, circle_log, tmp_
 
     # one worker process (the pool above already runs two): both jobs cross to it
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         dasked = run_many(jobs("dask"), dask_address=cluster.scheduler_address)
     for tag in ("pool", "dask"):
         for p in (closed_loop_log, circle_log):
