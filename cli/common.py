@@ -216,8 +216,8 @@ def writes_outputs(*, inputs: Sequence[str] = (), files: Sequence[str] = (),
                 msg = str(exc) if isinstance(exc, atomic.OutputInterrupted) else \
                     atomic.interrupted_message([])
                 raise Interrupted(msg) from None
-            except ImportError as exc:  # a signal inside a C extension's initialisation
-                if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            except (SystemError, ImportError) as exc:  # a signal inside a C extension
+                if atomic.wrapped_interrupt(exc) is not None:
                     raise Interrupted(atomic.interrupted_message([])) from None
                 raise
 

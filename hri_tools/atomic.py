@@ -230,7 +230,8 @@ def _identity(path: Path) -> tuple[int, int, int] | None:
 @contextlib.contextmanager
 def interrupted_output(targets: Sequence[str | Path]) -> Iterator[None]:
     """On KeyboardInterrupt (SIGINT, or SIGTERM through the CLI's handler) in the block,
-    move each of ``targets`` written during the block to ``<name>.partial`` and raise
+    also one a C extension hands on wrapped (:func:`wrapped_interrupt`), move each of
+    ``targets`` written during the block to ``<name>.partial`` and raise
     :class:`OutputInterrupted` naming every partial kept.
 
     The log writer finishes an interrupted recording before the exception reaches
@@ -239,20 +240,42 @@ def interrupted_output(targets: Sequence[str | Path]) -> Iterator[None]:
     """
     paths = [Path(t) for t in targets]
     before = {p: _identity(p) for p in paths}
-    try:
-        yield
-    except OutputInterrupted:
-        raise
-    except KeyboardInterrupt as exc:
-        kept = []
+
+    def kept() -> list[Path]:
+        out = []
         for p in paths:
             part = partial_name(p)
             now = _identity(p)
             if now is not None and now != before[p] and not p.is_dir() and not part.exists():
                 os.replace(p, part)
             if part.exists() and _identity(part) is not None:
-                kept.append(part)
-        raise OutputInterrupted(kept) from exc
+                out.append(part)
+        return out
+
+    try:
+        yield
+    except OutputInterrupted:
+        raise
+    except KeyboardInterrupt as exc:
+        raise OutputInterrupted(kept()) from exc
+    except (SystemError, ImportError) as exc:
+        inner = wrapped_interrupt(exc)
+        if inner is None:
+            raise
+        raise OutputInterrupted(kept()) from inner
+
+
+def wrapped_interrupt(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt (SIGINT, SIGTERM through a handler) behind ``exc`` when a
+    signal handler raised it inside a C extension's call back into Python, which
+    hands it on wrapped: a ``SystemError`` ("returned a result with an exception set":
+    numba's dispatcher unpickling a constant) or an ``ImportError`` (an extension
+    loading); None for any other exception."""
+    if isinstance(exc, (SystemError, ImportError)):
+        inner = exc.__cause__ or exc.__context__
+        if isinstance(inner, KeyboardInterrupt):
+            return inner
+    return None
 
 
 # -- atomic folders ----------------------------------------------------------------------
@@ -271,8 +294,8 @@ def staged_folders(targets: Sequence[str | Path], *, force: bool = False
     """Yield ``{target: temporary sibling folder}``; write each target's files into its
     temporary folder. On success each target appears at once, complete (an old
     target, allowed by ``force``, is replaced only then); on an error nothing
-    appears; on an interrupt each non-empty temporary folder is kept as
-    ``<target>.partial`` and :class:`OutputInterrupted` names it.
+    appears; on an interrupt (:func:`wrapped_interrupt` too) each non-empty temporary
+    folder is kept as ``<target>.partial`` and :class:`OutputInterrupted` names it.
     """
     staged: dict[Path, Path] = {}
     try:
@@ -284,18 +307,28 @@ def staged_folders(targets: Sequence[str | Path], *, force: bool = False
         for tmp in staged.values():
             shutil.rmtree(tmp, ignore_errors=True)
         raise OutputError(Path(t), f"cannot be created: {exc.strerror or exc}") from None
-    try:
-        yield staged
-    except KeyboardInterrupt as exc:
-        kept = []
+    def kept() -> list[Path]:
+        out = []
         for t, tmp in staged.items():
             part = partial_name(t)
             if tmp.exists() and any(tmp.iterdir()) and not part.exists():
                 os.replace(tmp, part)
-                kept.append(part)
+                out.append(part)
             else:
                 shutil.rmtree(tmp, ignore_errors=True)
-        raise OutputInterrupted(kept) from exc
+        return out
+
+    try:
+        yield staged
+    except KeyboardInterrupt as exc:
+        raise OutputInterrupted(kept()) from exc
+    except (SystemError, ImportError) as exc:
+        inner = wrapped_interrupt(exc)
+        if inner is None:
+            for tmp in staged.values():
+                shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        raise OutputInterrupted(kept()) from inner
     except BaseException:
         for tmp in staged.values():
             shutil.rmtree(tmp, ignore_errors=True)

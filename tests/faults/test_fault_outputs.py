@@ -191,3 +191,63 @@ def test_file_output_that_is_a_folder(hri, tmp_path, log_copy):
     (tmp_path / "x.png").mkdir()
     hri("info", log_copy, "--plot", tmp_path / "x.png", "--force").one_line(2, "x.png",
                                                                      "--plot")
+
+
+def _wrapped(inner: BaseException) -> SystemError:
+    """What CPython hands on when a signal handler raises inside a C extension's call
+    back into Python (seen from numba's dispatcher during ``hri record``)."""
+    try:
+        raise inner
+    except BaseException as exc:
+        try:
+            raise SystemError("CPUDispatcher(...) returned a result with an exception set") \
+                from exc
+        except SystemError as wrapped:
+            return wrapped
+
+
+def test_an_interrupt_wrapped_by_a_c_extension_is_an_interrupt(tmp_path):
+    """A SIGTERM whose KeyboardInterrupt comes back inside a SystemError (or an
+    ImportError) keeps the partial file and folder as a bare one would; any other
+    SystemError stays an error and keeps nothing."""
+    target = tmp_path / "log.mcap"
+    with pytest.raises(atomic.OutputInterrupted) as info, atomic.interrupted_output([target]):
+        target.write_bytes(b"finished by the writer")
+        raise _wrapped(KeyboardInterrupt("signal 15"))
+    assert (tmp_path / "log.mcap.partial").exists() and not target.exists()
+    assert "log.mcap.partial" in str(info.value)
+    folder = tmp_path / "out"
+    with pytest.raises(atomic.OutputInterrupted), atomic.staged_folders([folder]) as st:
+        (st[folder] / "metrics.json").write_text("{}")
+        raise _wrapped(KeyboardInterrupt("signal 15"))
+    assert (tmp_path / "out.partial" / "metrics.json").exists() and not folder.exists()
+    other = tmp_path / "other.mcap"
+    with pytest.raises(SystemError), atomic.interrupted_output([other]):
+        other.write_bytes(b"half")
+        raise _wrapped(ValueError("a real bug"))
+    assert other.exists() and not (tmp_path / "other.mcap.partial").exists()
+    with pytest.raises(SystemError), atomic.staged_folders([tmp_path / "o2"]) as st:
+        (st[tmp_path / "o2"] / "a.json").write_text("{}")
+        raise _wrapped(ValueError("a real bug"))
+    assert not (tmp_path / "o2").exists() and not (tmp_path / "o2.partial").exists()
+    assert atomic.wrapped_interrupt(_wrapped(KeyboardInterrupt())) is not None
+    assert atomic.wrapped_interrupt(ValueError()) is None
+
+
+def test_the_cli_says_interrupted_for_a_wrapped_interrupt(tmp_path, capsys):
+    """A command whose interrupt comes back wrapped in a SystemError: one line, exit 130."""
+    import click
+
+    from cli.common import run, writes_outputs
+
+    @click.command()
+    @click.argument("out")
+    @writes_outputs(files=("out",))
+    def cmd(out: str) -> None:
+        raise _wrapped(KeyboardInterrupt("signal 15"))
+
+    code = run(cmd, [str(tmp_path / "x.mcap")])
+    err = capsys.readouterr().err
+    assert code == 130 and "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("hri: interrupted"), err
