@@ -24,7 +24,8 @@ figures in the command itself; what the forked children save), without the figur
 without any file but ``metrics.json`` (what the outputs cost). A long log: ``exp3``
 recorded in closed loop for ``--seconds`` (default 60) into a temporary folder (no RGB,
 no labels, as benchmarks/bench_replay.py records it), then ``hri replay LOG -o DIR`` (a
-fresh process, every output; again with ``HRI_FORK=0``) against its loop
+fresh process, every output; again with ``HRI_FORK=0``, and with no output but
+``metrics.json``) against its loop
 (``replay_log`` of the log with the command's options, in-process, after a first call on
 the same log that loads the kernels). The loop is what the replay must do whatever it
 writes; the command adds start-up, imports, loading the kernels, keeping the clouds and
@@ -157,6 +158,7 @@ COMMAND_ENV = {COMMANDS[1][0]: {"HRI_FORK": "0"}}
 LONG_LOOP = "its replay loop, in-process (peer)"
 LONG_COMMAND = "hri replay LOG -o DIR (whole command)"
 LONG_SERIAL = "the same, nothing forked (HRI_FORK=0)"
+LONG_BARE = "the same, --no-figures --no-mcap"
 
 Timing = tuple[float, float, float]  # wall s, CPU s, the command's own loop_s (or NaN)
 
@@ -204,6 +206,7 @@ def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
     long: dict[str, list[Timing]] = {LONG_LOOP: [], LONG_COMMAND: []}
     if not smoke:
         long[LONG_SERIAL] = []
+        long[LONG_BARE] = []
     replayed = 0.0
     for _ in range(repeat):
         for truth, key in ((True, "truth"), (False, "no_truth")):
@@ -224,6 +227,9 @@ def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
             long[LONG_SERIAL].append(run_command([HRI, "replay", str(long_log), "-o",
                                                   str(out / "long"), "--force"],
                                                  {"HRI_FORK": "0"}))
+            long[LONG_BARE].append(run_command([HRI, "replay", str(long_log), "-o",
+                                                str(out / "long"), "--force",
+                                                "--no-figures", "--no-mcap"]))
     return ({k: min(v) for k, v in main.items()}, {k: min(v) for k, v in long.items()},
             replayed)
 
