@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import multiprocessing
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -108,11 +109,13 @@ def run_batch(fn: Callable[[T], R], items: Sequence[T], *, jobs: int = 1,
 def _context(fn: Callable[[Any], Any]) -> Any:
     """The pool's processes: forked from a fresh server process that has imported
     ``fn``'s module once (``forkserver``: no thread, no pybullet client, no numba
-    thread pool to inherit), so that each worker starts without the imports; a fresh
-    interpreter each (``spawn``) where there is no fork server (Windows). The server
+    thread pool to inherit), so that each worker starts without the imports; off
+    Linux a fresh interpreter each (``spawn``: macOS forks unsafely past its system
+    frameworks, as :mod:`hri_tools.forked` says, and Windows has no fork). The server
     lives as long as this process: later pools' workers see its environment and
     limits as they were at the first pool (docs/replay.md, "Many logs")."""
-    if "forkserver" not in multiprocessing.get_all_start_methods():
+    if not sys.platform.startswith("linux") or \
+            "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload([fn.__module__])
