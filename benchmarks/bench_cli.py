@@ -33,11 +33,12 @@ the outputs. Each command row also gives the loop's time as the command reports 
 ``--json`` ``loop_s``: its replay loops, clouds kept). Runs are interleaved (loops, then
 each command line, ``--repeat`` times) so that a load change on the shared machine moves
 every row alike; the fastest of each is kept.
-``--end-to-end-only``: these tables alone. ``--smoke``: one run each, every code
-path once: the first 0.3 s of the fixture, a 0.3 s recording (``SMOKE_END``,
-``SMOKE_SECONDS``; replayed without figures and replay.mcap: the main job writes
-them), the start-up rows that the test reads, the main job's whole command only, no
-first runs.
+``--end-to-end-only``: these tables alone. ``--smoke``: one run each of every
+function of this script (the rows that differ only in a command line's arguments or
+environment are left out): the first 0.3 s of the fixture, a 0.3 s recording
+(``SMOKE_END``, ``SMOKE_SECONDS``; replayed without figures and replay.mcap: the main
+job writes them), the start-up rows that the test reads, the main job's whole command
+only, no first runs.
 """
 
 from __future__ import annotations
@@ -148,13 +149,12 @@ def first_runs(out: Path, smoke: bool) -> list[tuple[str, float, int]]:
 #: recorded for SMOKE_SECONDS s (every code path once; the fixed costs dominate).
 SMOKE_END, SMOKE_SECONDS = 0.3, 0.3
 
-#: The main job's command lines: label, extra arguments.
-COMMANDS = (("hri replay ... --compare -o DIR (whole command)", ()),
-            ("the same, nothing forked (HRI_FORK=0)", ()),
-            ("the same, --no-figures", ("--no-figures",)),
-            ("the same, --no-figures --no-mcap", ("--no-figures", "--no-mcap")))
-#: The environment of each command line of :data:`COMMANDS` (by label), beyond ours.
-COMMAND_ENV = {COMMANDS[1][0]: {"HRI_FORK": "0"}}
+#: The main job's command lines: label, extra arguments, environment beyond ours.
+COMMANDS: tuple[tuple[str, tuple[str, ...], dict[str, str] | None], ...] = (
+    ("hri replay ... --compare -o DIR (whole command)", (), None),
+    ("the same, nothing forked (HRI_FORK=0)", (), {"HRI_FORK": "0"}),
+    ("the same, --no-figures", ("--no-figures",), None),
+    ("the same, --no-figures --no-mcap", ("--no-figures", "--no-mcap"), None))
 LONG_LOOP = "its replay loop, in-process (peer)"
 LONG_COMMAND = "hri replay LOG -o DIR (whole command)"
 LONG_SERIAL = "the same, nothing forked (HRI_FORK=0)"
@@ -202,7 +202,7 @@ def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
     replay_log(long_log, options=ReplayOptions(end=0.2))
     commands = COMMANDS[:1] if smoke else COMMANDS
     main: dict[str, list[Timing]] = {"truth": [], "no_truth": []}
-    main |= {label: [] for label, _ in commands}
+    main |= {label: [] for label, _, _ in commands}
     long: dict[str, list[Timing]] = {LONG_LOOP: [], LONG_COMMAND: []}
     if not smoke:
         long[LONG_SERIAL] = []
@@ -214,10 +214,10 @@ def end_to_end(out: Path, repeat: int, smoke: bool, seconds: float
                 replay_log(LOG, options=ReplayOptions(avoidance=av, end=end,
                                                       ground_truth=truth))
                 for av in (True, False)]))
-        for label, args in commands:
+        for label, args, env in commands:
             main[label].append(run_command([HRI, "replay", str(LOG), "--compare", "-o",
                                             str(out / "e2e"), "--force", *args, *extra],
-                                           COMMAND_ENV.get(label)))
+                                           env))
         kept: list[ReplayRun] = []  # the run, for its replayed seconds
         long[LONG_LOOP].append(in_process(lambda kept=kept: kept.append(replay_log(long_log))))
         replayed = len(kept[0].q) * kept[0].dt

@@ -117,7 +117,7 @@ def run(group: Callable[..., Any], args: Sequence[str] | None = None) -> int:
 
 
 def _run(group: Callable[..., Any], args: Sequence[str] | None) -> int:
-    from hri_tools.atomic import OutputInterrupted
+    from hri_tools.atomic import OutputInterrupted, wrapped_interrupt
 
     try:
         group.main(args=None if args is None else list(args),  # type: ignore[attr-defined]
@@ -149,6 +149,11 @@ def _run(group: Callable[..., Any], args: Sequence[str] | None) -> int:
         _print_error("error: ", str(exc))
         return 1
     except KeyboardInterrupt:
+        err_console.print("hri: interrupted")
+        return 130
+    except (SystemError, ImportError) as exc:  # a signal inside a C extension's callback
+        if wrapped_interrupt(exc) is None:
+            raise
         err_console.print("hri: interrupted")
         return 130
     except OSError as exc:  # the file system refused: a path, a permission, a full disk
@@ -216,10 +221,6 @@ def writes_outputs(*, inputs: Sequence[str] = (), files: Sequence[str] = (),
                 msg = str(exc) if isinstance(exc, atomic.OutputInterrupted) else \
                     atomic.interrupted_message([])
                 raise Interrupted(msg) from None
-            except (SystemError, ImportError) as exc:  # a signal inside a C extension
-                if atomic.wrapped_interrupt(exc) is not None:
-                    raise Interrupted(atomic.interrupted_message([])) from None
-                raise
 
         return click.option("--force", is_flag=True,
                             help="Overwrite existing outputs (never an input).")(wrapper)

@@ -52,8 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hri warm-up: [{i}/{n}] {name}: {doc}{took}", file=sys.stderr, flush=True)
 
     try:
-        warmup.warm_up(fixtures=args.fixtures, steps=tuple(args.step or warmup.STEPS),
-                       on_step=say)
+        warmup.warm_up(fixtures=args.fixtures, steps=groups[0], on_step=say)
     except InputError as exc:
         print(f"hri warm-up: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

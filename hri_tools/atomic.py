@@ -256,10 +256,8 @@ def interrupted_output(targets: Sequence[str | Path]) -> Iterator[None]:
         yield
     except OutputInterrupted:
         raise
-    except KeyboardInterrupt as exc:
-        raise OutputInterrupted(kept()) from exc
-    except (SystemError, ImportError) as exc:
-        inner = wrapped_interrupt(exc)
+    except BaseException as exc:
+        inner = exc if isinstance(exc, KeyboardInterrupt) else wrapped_interrupt(exc)
         if inner is None:
             raise
         raise OutputInterrupted(kept()) from inner
@@ -320,16 +318,10 @@ def staged_folders(targets: Sequence[str | Path], *, force: bool = False
 
     try:
         yield staged
-    except KeyboardInterrupt as exc:
-        raise OutputInterrupted(kept()) from exc
-    except (SystemError, ImportError) as exc:
-        inner = wrapped_interrupt(exc)
-        if inner is None:
-            for tmp in staged.values():
-                shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        raise OutputInterrupted(kept()) from inner
-    except BaseException:
+    except BaseException as exc:
+        inner = exc if isinstance(exc, KeyboardInterrupt) else wrapped_interrupt(exc)
+        if inner is not None:
+            raise OutputInterrupted(kept()) from inner
         for tmp in staged.values():
             shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -29,7 +29,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-from hri_tools.errors import HriError, InputError
+from hri_tools.errors import CheckFailedError, HriError, InputError
 
 #: Environment switch: ``0`` forks nothing (figures and ``--compare`` runs in this process).
 ENV = "HRI_FORK"
@@ -59,13 +59,15 @@ def can_fork(*, numba_threads: bool = False) -> bool:
 
 def _portable(exc: BaseException) -> BaseException:
     """``exc`` if it survives pickling, else one of its kind that does (its message and
-    ``path``/``topic``/``field`` kept; InputError: exit 2, HriError: exit 1)."""
+    ``path``/``topic``/``field`` kept; InputError: exit 2, CheckFailedError and
+    HriError: exit 1)."""
     try:
         pickle.loads(pickle.dumps(exc))
         return exc
     except Exception:  # a constructor with other arguments than the message
         pass
-    kind = next((k for k in (InputError, HriError) if isinstance(exc, k)), ChildError)
+    kind = next((k for k in (InputError, CheckFailedError, HriError) if isinstance(exc, k)),
+                ChildError)
     out = kind(str(exc) if kind is not ChildError else f"{type(exc).__name__}: {exc}")
     for name in ("path", "topic", "field"):
         if hasattr(exc, name):
@@ -147,15 +149,19 @@ class Forked:
             raise ChildError(f"the child {self.pid} was already waited for")
         fd, self._fd = self._fd, -1  # closed by the file, whatever happens
         with os.fdopen(fd, "rb") as f:
-            data = f.read()
+            try:  # from the pipe: the answer is not held twice
+                kind, value = pickle.load(f)
+            except Exception:  # no answer: killed, or it crashed before answering
+                kind, value = "lost", None
         _, status = os.waitpid(self.pid, 0)
         self._done = True
-        try:
-            kind, value = pickle.loads(data)
-        except Exception:  # no answer: killed, or it crashed before answering
+        if kind == "lost":
             raise ChildError(f"the child {self.pid} ended without an answer "
-                             f"({_status(status)})") from None
+                             f"({_status(status)})")
         if kind == "error":
+            if not isinstance(value, Exception):  # SIGTERM sent to the child alone
+                raise ChildError(f"the child {self.pid} was stopped "
+                                 f"({type(value).__name__}: {value})")
             raise value
         return value
 

@@ -6,10 +6,10 @@ source, or ``NUMBA_CACHE_DIR``); the next process loads it in milliseconds.
 ``scripts/setup.sh`` runs ``python -m cli.warmup`` (the front end of :func:`warm_up`:
 it prints the steps) after an install or a change of the code, so that the first
 command after set-up runs as fast as the second instead of compiling for minutes
-behind a frozen progress bar. With an empty cache the warm-up takes about 4-5 CPU
-minutes, almost all of it compiling; ``python -m cli.warmup`` runs its step groups
-(:data:`GROUPS`) side by side, about 2.5 minutes on the 2-core machine when idle, more
-when other jobs share it (docs/benchmarks.md).
+behind a frozen progress bar. With an empty cache the warm-up is almost all
+compiling; ``python -m cli.warmup`` runs its step groups (:data:`GROUPS`) side by
+side: 135 s on a clean clone at CI on the 2-core machine (its groups 98 s and 134 s;
+the "hri warm-up" lines of ``.ci/run``'s output), more when other jobs share it.
 
 Each step runs a command's library path on a bundled fixture (the repository's
 ``fixtures/``) with the same array types as the command, so that it compiles exactly
@@ -194,8 +194,8 @@ STEPS: dict[str, Callable[[Path, Path], None]] = {
 
 
 #: Steps that can warm the cache side by side, one process each (``python -m cli.warmup
-#: --jobs 2``): about equal compile time with an empty cache (replay ≈ 130 s; record,
-#: simulate and filter ≈ 130 s on the 2-core machine), and few kernels in common (each
+#: --jobs 2``): similar compile times with an empty cache (replay and logs 98 s;
+#: record, simulate and filter 134 s, at CI on the 2-core machine), and few kernels in common (each
 #: kernel both ask for is compiled twice; numba's cache takes either, kernel_cache.py).
 GROUPS = (("replay", "logs"), ("record", "simulate", "filter"))
 
@@ -209,11 +209,8 @@ def step_groups(steps: tuple[str, ...], jobs: int) -> list[tuple[str, ...]]:
     ordered = tuple(s for s in STEPS if s in steps)
     if jobs <= 1:
         return [ordered] if ordered else []
-    groups = [tuple(s for s in ordered if s in g) for g in GROUPS]
-    groups = [g for g in groups if g]
-    while len(groups) > jobs:  # fewer processes than groups: merge the last two
-        groups[-2:] = [tuple(s for s in ordered if s in groups[-2] + groups[-1])]
-    return groups
+    groups = [tuple(s for s in ordered if s in g) for g in GROUPS]  # two: jobs ≥ 2 here
+    return [g for g in groups if g]
 
 
 def warm_up(*, fixtures: Path = FIXTURES, steps: tuple[str, ...] = tuple(STEPS),

@@ -250,18 +250,25 @@ def load_observations(path: str | Path, *, robot: RobotModel | None = None,
                         where, pixels)
 
 
+#: The least ratio of a covariance's smallest eigenvalue to its largest: the solvers
+#: whiten by its Cholesky factor, which below this amplifies rounding beyond use.
+MIN_EIGEN_RATIO = 1e-12
+
+
 def _covariances(full: Array, where: str) -> Array:
     """(N, 3, 3) symmetric covariances from the :data:`COV_COLUMNS` rows, each positive
-    definite (its Cholesky factor exists: the solvers whiten by it)."""
+    definite and not near singular (:data:`MIN_EIGEN_RATIO`), the first row that is
+    not named."""
     cov = np.zeros((len(full), 3, 3))
     for k, (i, j) in enumerate(_UPPER):
         cov[:, i, j] = cov[:, j, i] = full[:, k]
-    for n, c in enumerate(cov):
-        try:
-            np.linalg.cholesky(c)
-        except np.linalg.LinAlgError:
-            raise ObservationError(f"{where}: row {n + 1}: cov_*_c is not positive "
-                                   "definite") from None
+    eig = np.linalg.eigvalsh(cov)  # ascending, per row
+    bad = (eig[:, 0] <= 0) | (eig[:, 0] <= MIN_EIGEN_RATIO * eig[:, 2])
+    if bad.any():
+        n = int(np.argmax(bad))
+        what = "is not positive definite" if eig[n, 0] <= 0 else \
+            f"is near singular (eigenvalues {eig[n, 0]:.3g} to {eig[n, 2]:.3g} m²)"
+        raise ObservationError(f"{where}: row {n + 1}: cov_*_c {what}")
     return cov
 
 

@@ -16,6 +16,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from hri_tools.logs.validate import pose7
+
 _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<iI")
 _HW = struct.Struct("<II")
@@ -221,8 +223,6 @@ def joint_state(data: memoryview | bytes,
 
 
 def _pose(c: Cursor) -> np.ndarray:
-    from hri_tools.logs.validate import pose7
-
     values = c.unpack(_F64x7, 8)
     pose7(values)  # finite, non-zero quaternion (raises validate.BadValueError)
     return pose_matrix(values)

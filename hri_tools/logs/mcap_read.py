@@ -226,6 +226,12 @@ def message_index_times(f: BinaryIO, index: Layout
             raise LogFormatError(f"{index.path}: bad message index after the chunk at offset "
                                  f"{ci.chunk_start_offset}: a message offset is outside the "
                                  "chunk or within another message's record")
+        stamps = np.concatenate([p[:, 0] for _, p in per])  # u64 past 2^63: negative here
+        if stamps.size and (stamps.min() < ci.message_start_time
+                            or stamps.max() > ci.message_end_time):
+            raise LogFormatError(f"{index.path}: bad message index after the chunk at offset "
+                                 f"{ci.chunk_start_offset}: a message log time outside the "
+                                 f"chunk's [{ci.message_start_time}, {ci.message_end_time}] ns")
         for channel, p in per:
             nxt = offsets[np.searchsorted(offsets, p[:, 1], side="right")]
             times.setdefault(channel, []).append(p[:, 0])

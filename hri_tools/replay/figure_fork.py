@@ -59,11 +59,15 @@ class FigureFork:
         if not (can_fork() if fork is None else fork):
             return
         self._out.mkdir(parents=True, exist_ok=True)
-        for group in GROUPS:
-            share = tuple(n for n in self._names if n in group)
-            if share:
-                self._children.append(Forked(_draw, self._runs, self._out, share, fmt,
-                                             self._joint_names))
+        try:
+            for group in GROUPS:
+                share = tuple(n for n in self._names if n in group)
+                if share:
+                    self._children.append(Forked(_draw, self._runs, self._out, share, fmt,
+                                                 self._joint_names))
+        except BaseException:  # a fork that fails: the ones before it end too
+            self.kill()
+            raise
 
     @property
     def forked(self) -> bool:

@@ -92,8 +92,10 @@ def replay_variants(job: ReplayJob, progress: Callable[[float, float], None] | N
     todo = [(name, dataclasses.replace(opt, method=opt.method or job.config.filter.method))
             for name, opt in variants(job.options, job.compare, job.config)]
     forking = len(todo) > 1 and can_fork(numba_threads=True)
-    children = [Forked(_variant, job, name, opt) for name, opt in todo[1:]] if forking else []
+    children: list[Forked] = []
     try:
+        if forking:  # inside the try: a fork that fails ends the ones before it
+            children += [Forked(_variant, job, name, opt) for name, opt in todo[1:]]
         done = [_variant(job, *todo[0], progress, on_frame)]
         done += [c.result() for c in children] if forking else \
             [_variant(job, name, opt, progress) for name, opt in todo[1:]]

@@ -177,7 +177,7 @@ def run_scenario(scenario: Scenario | str, *, avoidance: bool = True,
             recs.append(rec)
             if k % TRUTH_EVERY == 0 and len(obstacles):
                 truth_t.append(t)  # the least of closest_distances over the chain's links
-                truth_min.append(scene.least_distances(chain_links).links)
+                truth_min.append(scene.least_distances(chain_links, robot=False).links)
             if ctl.stopped:
                 break
             info = scene.step((sc.chain, u))

@@ -246,3 +246,50 @@ def link_hulls(geoms: list[Geometry]) -> trimesh.Trimesh:
         hull = hull_mesh(np.asarray(mesh.vertices))
         hulls.append(mesh if hull is None else hull)  # a flat element: its own triangles
     return hulls[0] if len(hulls) == 1 else trimesh.util.concatenate(hulls)
+
+
+def _obj_sections(path: Path) -> tuple[Array, list[NDArray[np.intp]]] | None:
+    """A Wavefront OBJ file's vertices (file units) and the vertex indices each of its
+    ``o``/``g`` sections' faces use, or None for one section (or another format):
+    Bullet's URDF loader makes a file of several a compound of one convex hull per
+    section (a V-HACD decomposition, as pybullet_data's xArm ships)."""
+    if path.suffix.lower() != ".obj":
+        return None
+    vertices: list[list[float]] = []
+    sections: list[list[int]] = [[]]
+    with open(path, encoding="utf-8", errors="replace") as f:
+        for n, line in enumerate(f, 1):
+            tag, _, rest = line.partition(" ")
+            try:
+                if tag == "v":
+                    vertices.append([float(x) for x in rest.split()[:3]])
+                elif tag in ("o", "g"):
+                    if sections[-1]:
+                        sections.append([])
+                elif tag == "f":
+                    for item in rest.split():
+                        i = int(item.split("/")[0])
+                        sections[-1].append(i - 1 if i > 0 else len(vertices) + i)
+            except ValueError:
+                raise MeshError(f"{path}: line {n}: not a number where OBJ has one",
+                                str(path)) from None
+    pieces = [np.unique(np.array(s, dtype=np.intp)) for s in sections if s]
+    if len(pieces) < 2:
+        return None
+    v = np.array(vertices, dtype=float).reshape(-1, 3)
+    if not np.isfinite(v).all() or any(p.min() < 0 or p.max() >= len(v) for p in pieces):
+        raise MeshError(f"{path}: a face refers to no vertex, or a vertex is not finite",
+                        str(path))
+    return v, pieces
+
+
+def geometry_pieces(g: Geometry) -> list[Array]:
+    """The element's convex pieces as Bullet collides them, each as its vertices (m,
+    link frame): one (:func:`geometry_mesh`'s), or one per section of a multi-object
+    OBJ mesh (:func:`_obj_sections`), scaled and placed as :func:`geometry_mesh` does."""
+    found = _obj_sections(Path(g.mesh)) if g.kind == "mesh" and g.mesh is not None else None
+    if found is None:
+        return [np.asarray(geometry_mesh(g).vertices, dtype=float)]
+    v, pieces = found
+    v = v * np.array(g.scale) @ g.origin[:3, :3].T + g.origin[:3, 3]
+    return [v[p] for p in pieces]

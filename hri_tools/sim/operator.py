@@ -132,7 +132,7 @@ class Operator:
         qR = quat.from_matrix(R)
         out = np.empty((11, 7)) if out is None else out
         place_parts(float(g[0]), float(g[1]), float(g[2]), float(R[0, 0]), float(R[1, 0]),
-                    speed, t, self.height / 1.75, self.reach(t),
+                    speed, t, self._s, self.reach(t),
                     np.ascontiguousarray(self.reach_target, dtype=float), self.arm == "left",
                     qR[_XYZW], _LENGTHS, GAIT_PERIOD, 0.5, 2.0, out)
         return out

@@ -1,5 +1,5 @@
 """The operator's part placement, compiled (:mod:`hri_tools.sim.operator` documents the
-model; its ``Operator._rows`` evaluates the path and calls :func:`place_parts`).
+model; its ``Operator.body_poses`` evaluates the path and calls :func:`place_parts`).
 
 The arithmetic is CPython's, operation for operation: the same libm calls (``sin``,
 ``cos``, ``acos``, ``pow``), no reassociation, no fused multiply-add, so the poses

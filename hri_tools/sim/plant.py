@@ -351,18 +351,19 @@ class Plant:
         return truth.closest(self.model.link_pose_array(self._q), max_distance, obstacle_poses)
 
     def least_distances(self, links: Collection[str], max_distance: float = 5.0, *,
-                        method: str = "compiled", obstacle_poses: Array | None = None
-                        ) -> LeastDistances:
+                        method: str = "compiled", obstacle_poses: Array | None = None,
+                        robot: bool = True) -> LeastDistances:
         """The least of :meth:`closest_distances`'s ``d`` over every link, and over
         ``links`` (names; those without collision geometry ignored), bit for bit; the
         compiled path skips the pairs that cannot be either least
         (:meth:`CompiledDistances.least
         <hri_tools.sim.truth_query.CompiledDistances.least>`). Arguments as
-        :meth:`closest_distances`'s."""
+        :meth:`closest_distances`'s; ``robot`` False: the least over ``links`` only
+        (``robot`` NaN)."""
         truth = self._method(method)
         poses = None if method == "pybullet" else self.model.link_pose_array(self._q)
         return truth.least_distances(links, max_distance, link_poses=poses,
-                                     body_poses=obstacle_poses)
+                                     body_poses=obstacle_poses, robot=robot)
 
     def _method(self, method: str) -> CompiledDistances:
         """The ground truth, after checking ``method``."""

@@ -64,6 +64,10 @@ class Scene:
         self._synced_t: float | None = None  # pybullet's obstacles are at this time
         self._poses_t: float | None = None  # _poses are the obstacles' poses at this time
         self._poses = np.zeros((sum(len(o.bodies) for o in self.obstacles), 7))
+        ends = np.cumsum([len(o.bodies) for o in self.obstacles], dtype=int)
+        #: each obstacle's rows of ``_poses``
+        self._rows = [slice(int(e) - len(o.bodies), int(e))
+                      for o, e in zip(self.obstacles, ends, strict=True)]
         self._update_obstacles()
         self.plant.on_sync(self._update_obstacles)
 
@@ -112,11 +116,8 @@ class Scene:
         position (m), (x, y, z, w) quaternion, base frame), computed once per time."""
         t = self.plant.t
         if t != self._poses_t:
-            row = 0
-            for o in self.obstacles:
-                n = len(o.bodies)
-                o.body_poses(t, self._poses[row:row + n])
-                row += n
+            for o, rows in zip(self.obstacles, self._rows, strict=True):
+                o.body_poses(t, self._poses[rows])
             self._poses_t = t
         return self._poses
 
@@ -126,11 +127,8 @@ class Scene:
         t = self.plant.t
         if t != self._synced_t:
             poses = self._body_poses()
-            row = 0
-            for o in self.obstacles:
-                n = len(o.bodies)
-                o.move(poses[row:row + n])
-                row += n
+            for o, rows in zip(self.obstacles, self._rows, strict=True):
+                o.move(poses[rows])
             self._synced_t = t
 
     def reset(self, q: ArrayLike) -> None:
@@ -159,12 +157,13 @@ class Scene:
         the obstacles placed from their own poses)."""
         return self.plant.closest_distances(max_distance, obstacle_poses=self._body_poses())
 
-    def least_distances(self, links: Collection[str], max_distance: float = 5.0
-                        ) -> LeastDistances:
-        """The least ground-truth distance now over every link and over ``links``
-        (:meth:`Plant.least_distances <hri_tools.sim.plant.Plant.least_distances>`,
-        bit for bit the least of :meth:`closest_distances`)."""
-        return self.plant.least_distances(links, max_distance,
+    def least_distances(self, links: Collection[str], max_distance: float = 5.0, *,
+                        robot: bool = True) -> LeastDistances:
+        """The least ground-truth distance now over every link (``robot``) and over
+        ``links`` (:meth:`Plant.least_distances
+        <hri_tools.sim.plant.Plant.least_distances>`, bit for bit the least of
+        :meth:`closest_distances`)."""
+        return self.plant.least_distances(links, max_distance, robot=robot,
                                           obstacle_poses=self._body_poses())
 
     def close(self) -> None:

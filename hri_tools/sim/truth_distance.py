@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hri_tools.geometry import convex_distance as cd
-from hri_tools.robot.collision import geometry_mesh, link_geometry
+from hri_tools.robot.collision import geometry_pieces, link_geometry
 from hri_tools.sim._bullet import Bullet
 from hri_tools.sim.errors import SimError
 
@@ -161,7 +161,8 @@ def robot_primitives(urdf: str | Path, links: tuple[str, ...], tree_links: tuple
                      ) -> Primitives:
     """The primitives of the ``<collision>`` elements of ``links`` (owner: the index in
     ``links``; frame: the index in ``tree_links``, the model's FK order) in ``urdf``.
-    A mesh becomes the convex hull of its scaled vertices, centred on their mean."""
+    A mesh becomes the convex hull of its scaled vertices, centred on their mean; one
+    hull per section of a multi-object OBJ (as Bullet loads it: :func:`geometry_pieces`)."""
     geoms = link_geometry(urdf)
     rows: list[tuple[int, Array, float, Array, int, int, Array | None]] = []
     for row, name in enumerate(links):
@@ -184,16 +185,16 @@ def robot_primitives(urdf: str | Path, links: tuple[str, ...], tree_links: tuple
                 r, length = g.size
                 rows.append((cd.SEGMENT, np.array([length / 2, 0.0, 0.0]), r, g.origin, row,
                              frame, None))
-            else:  # a mesh: its hull's vertices, in the link frame, about their mean
+            else:  # a mesh: each piece's hull vertices, in the link frame, about their mean
                 from scipy.spatial import ConvexHull, QhullError
 
-                v = np.asarray(geometry_mesh(g).vertices, dtype=float)
-                with contextlib.suppress(QhullError, ValueError):  # flat: keep them all
-                    v = v[ConvexHull(v).vertices]
-                centre = v.mean(axis=0)
-                local = np.eye(4)
-                local[:3, 3] = centre
-                rows.append((cd.HULL, zero, 0.0, local, row, frame, v - centre))
+                for v in geometry_pieces(g):
+                    with contextlib.suppress(QhullError, ValueError):  # flat: keep them all
+                        v = v[ConvexHull(v).vertices]
+                    centre = v.mean(axis=0)
+                    local = np.eye(4)
+                    local[:3, 3] = centre
+                    rows.append((cd.HULL, zero, 0.0, local, row, frame, v - centre))
     return pack_primitives(rows)
 
 

@@ -32,7 +32,8 @@ IntArray = NDArray[np.int64]
 
 class LeastDistances(NamedTuple):
     """The least ground-truth distance (m; ``inf`` when no obstacle is in range) over
-    every colliding link (``robot``) and over a subset of them (``links``)."""
+    every colliding link (``robot``; NaN when not asked for) and over a subset of them
+    (``links``)."""
 
     robot: float
     links: float
@@ -71,8 +72,9 @@ class CompiledDistances:
         #: obstacles with a body of a shape that has no primitive here: pybullet's
         self.unsupported: tuple[int, ...] = ()
         self._overlap = np.zeros((self.rows, 0), dtype=np.bool_)
-        #: least_distances: each row's group (0: in ``links``, 1: not), per set of links
-        self._groups: dict[frozenset[str], IntArray] = {}
+        #: least_distances: each row's group (0: in ``links``, 1: not, −1: not asked
+        #: for), per set of links and whether the whole robot is asked for
+        self._groups: dict[tuple[frozenset[str], bool], IntArray] = {}
 
     def set_obstacles(self, obstacles: list[tuple[str, list[int]]]) -> None:
         """Read the collision shapes of every obstacle's bodies (owner: the obstacle's
@@ -86,22 +88,24 @@ class CompiledDistances:
         unsupported = []
         frame = 0
         for k, (_, bodies) in enumerate(obstacles):
-            for body in bodies:
-                shapes = p.getCollisionShapeData(body, -1, physicsClientId=cid)
-                prims = [obstacle_primitive(s) for s in shapes]
-                if not shapes or any(x is None for x in prims):
-                    unsupported.append(k)
-                else:
-                    for s, prim in zip(shapes, prims, strict=True):
-                        assert prim is not None
-                        kind, params, radius = prim
-                        local = bullet_pose_matrix(s[5], s[6])
-                        rows.append((kind, params, radius, local, k, frame, None))
+            shapes = [p.getCollisionShapeData(body, -1, physicsClientId=cid) for body in bodies]
+            prims = [[obstacle_primitive(s) for s in sh] for sh in shapes]
+            if any(not sh or None in pr for sh, pr in zip(shapes, prims, strict=True)):
+                # pybullet measures the whole obstacle: none of its bodies gets rows here
+                unsupported.append(k)
+                frame += len(bodies)
+                continue
+            for sh, pr in zip(shapes, prims, strict=True):
+                for s, prim in zip(sh, pr, strict=True):
+                    assert prim is not None
+                    kind, params, radius = prim
+                    rows.append((kind, params, radius, bullet_pose_matrix(s[5], s[6]), k,
+                                 frame, None))
                 frame += 1
         self.obstacles = pack_primitives(rows) if rows else None
         self.n_obstacles = len(obstacles)
         self._overlap = np.zeros((self.rows, self.n_obstacles), dtype=np.bool_)  # least's
-        self.unsupported = tuple(sorted(set(unsupported)))
+        self.unsupported = tuple(unsupported)
 
     def _poses(self, body_poses: Array | None) -> tuple[Array, bool]:
         """(every obstacle body's pose (B, 7), whether as set rather than as stored):
@@ -204,16 +208,18 @@ class CompiledDistances:
         return least
 
     def least_distances(self, links: Collection[str], max_distance: float, *,
-                        link_poses: Array | None, body_poses: Array | None = None
-                        ) -> LeastDistances:
-        """The least of ``d`` over every row and over the rows of ``links`` (names;
-        others ignored): :meth:`least` for the robot at ``link_poses``, or, when None,
-        from pybullet's :meth:`reference`. Other arguments as :meth:`query`'s."""
-        key = frozenset(links)
+                        link_poses: Array | None, body_poses: Array | None = None,
+                        robot: bool = True) -> LeastDistances:
+        """The least of ``d`` over every row (``robot``: else not computed, NaN) and over
+        the rows of ``links`` (names; others ignored): :meth:`least` for the robot at
+        ``link_poses``, or, when None, from pybullet's :meth:`reference`. Other arguments
+        as :meth:`query`'s."""
+        key = (frozenset(links), robot)
         group = self._groups.get(key)
-        if group is None:
+        if group is None:  # the other rows: group 1, or none (−1) without ``robot``
             group = self._groups[key] = np.array(
-                [0 if n in key else 1 for n in self.links], dtype=np.int64)
+                [0 if n in key[0] else 1 if robot else -1 for n in self.links],
+                dtype=np.int64)
         if link_poses is None:
             d = self.reference(max_distance).d
             least = np.array([d[group == g].min() if (group == g).any() and d.size
@@ -221,7 +227,7 @@ class CompiledDistances:
         else:
             least = self.least(link_poses, max_distance, group, 2, body_poses)
         chain, rest = float(least[0]), float(least[1])
-        return LeastDistances(min(chain, rest), chain)
+        return LeastDistances(min(chain, rest) if robot else float("nan"), chain)
 
     def reference(self, max_distance: float) -> Distances:
         """pybullet's ``getClosestPoints`` on every link × obstacle body (pybullet's copy

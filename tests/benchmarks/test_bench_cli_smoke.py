@@ -3,6 +3,7 @@ are the ones the columns claim, for the start-up rows, the main job and the long
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import subprocess
 import sys
@@ -48,5 +49,10 @@ def test_bench_cli_smoke():
         assert cc > 0.5 * lc and own > 0.5 * lw, command
         # the times are printed to 0.01 s, the ratio from the unrounded ones
         assert abs(ratio - cw / lw) <= 0.01 + ratio * (0.006 / lw + 0.006 / cw), command
-    assert "a 0.3 s log (exp3, closed loop), end to end" in r.stdout  # SMOKE_SECONDS
+    spec = importlib.util.spec_from_file_location("bench_cli", ROOT / "benchmarks" /
+                                                  "bench_cli.py")
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert f"a {bench.SMOKE_SECONDS:g} s log (exp3, closed loop), end to end" in r.stdout
     assert "| first run after set-up |" not in r.stdout  # full mode only (minutes)

@@ -84,6 +84,12 @@ def test_csv_covariances_round_trip_exactly(tmp_path, rng):
                    "cov_zz_c\n0,0,0,0,0,1,1,2,0,1,0,1\n")  # |xy| > sqrt(xx yy)
     with pytest.raises(ObservationError, match="row 1: cov_\\*_c is not positive definite"):
         load_observations(bad)
+    # positive definite, but its condition number about 1e15: the whitening is noise
+    bad.write_text(f"{head.split(',sigma')[0]},cov_xx_c,cov_xy_c,cov_xz_c,cov_yy_c,cov_yz_c,"
+                   "cov_zz_c\n0,0,0,0,0,1,1e-6,0,0,1e-6,0,1e-6\n"
+                   "0,0,0,0,0,1,1e-6,0.999999999999999e-6,0,1e-6,0,1e-6\n")
+    with pytest.raises(ObservationError, match="row 2: cov_\\*_c is near singular"):
+        load_observations(bad)
 
 
 def test_json_with_camera_reference_and_sigmas(tmp_path, robot, rng):

@@ -235,18 +235,17 @@ def test_an_interrupt_wrapped_by_a_c_extension_is_an_interrupt(tmp_path):
 
 
 def test_the_cli_says_interrupted_for_a_wrapped_interrupt(tmp_path, capsys):
-    """A command whose interrupt comes back wrapped in a SystemError: one line, exit 130."""
+    """A command without outputs (no output guard) whose interrupt comes back wrapped in
+    a SystemError: one line, exit 130 (the guard's own case is the test above)."""
     import click
 
-    from cli.common import run, writes_outputs
+    from cli.common import run
 
     @click.command()
-    @click.argument("out")
-    @writes_outputs(files=("out",))
-    def cmd(out: str) -> None:
+    def cmd() -> None:
         raise _wrapped(KeyboardInterrupt("signal 15"))
 
-    code = run(cmd, [str(tmp_path / "x.mcap")])
+    code = run(cmd, [])
     err = capsys.readouterr().err
     assert code == 130 and "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip()]

@@ -56,7 +56,10 @@ def test_dask_errors_come_back_as_one_line():
 def test_replay_jobs_2_with_one_bad_log(tmp_path, log_copy, hri):
     """``hri replay GOOD BAD --jobs 2`` in this process (its address space bounded; the
     two jobs run in the pool's own worker processes): the bad log's error comes back
-    from its worker as one line, exit 2, and no output folder is left."""
+    from its worker as one line, exit 2, and no output folder is left. The pool's fork
+    server, which lives as long as this process, is started first, outside the bound,
+    so that no later pool of this worker inherits it."""
+    assert run_batch(work, [2, 6], jobs=2) == [20, 60]
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 8)
     before = digests([bad, log_copy])

@@ -11,8 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from hri_tools.errors import InputError
+from hri_tools.errors import CheckFailedError, InputError
 from hri_tools.forked import ChildError, Forked, can_fork, end_all
+from tests.faults.forked import alive
 
 pytestmark = pytest.mark.skipif(not can_fork(), reason="forks on Linux only")
 
@@ -71,16 +72,6 @@ def test_the_child_ignores_ctrl_c() -> None:
     np.testing.assert_array_equal(child.result(), _value(3))
 
 
-def _ended(pid: int) -> bool:
-    """Whether process ``pid`` has ended: gone, or a zombie (ended, not yet reaped by
-    the process that adopted it: here PID 1 reaps orphans up to 2 s later)."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] == "Z"
-    except (FileNotFoundError, ProcessLookupError):  # gone (before or while reading)
-        return True
-
-
 def test_a_child_ends_when_its_caller_is_killed(tmp_path) -> None:
     """The caller killed outright (SIGKILL: no handler runs): its child gets SIGTERM
     (it would sleep a minute otherwise; no pipe of this test is left open to it)."""
@@ -99,9 +90,35 @@ def test_a_child_ends_when_its_caller_is_killed(tmp_path) -> None:
     pid = int(pid_file.read_text())
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline:
-        if _ended(pid):
+        if not alive(pid):  # a zombie counts as ended: PID 1 here reaps up to 2 s later
             break
         time.sleep(0.02)
     else:
         os.kill(pid, signal.SIGKILL)
         raise AssertionError(f"the child {pid} outlived its caller")
+
+
+def test_a_child_stopped_alone_is_an_error_in_the_caller() -> None:
+    """SIGTERM to the child only (not to the command): its unwinding is not the
+    caller's exit (it was SystemExit(143) there), but a ChildError naming it."""
+    child = Forked(time.sleep, 30)
+    time.sleep(0.2)  # its handlers installed
+    os.kill(child.pid, signal.SIGTERM)
+    with pytest.raises(ChildError, match=rf"the child {child.pid} was stopped"):
+        child.result()
+
+
+class _RefusedError(CheckFailedError):
+    def __init__(self, n: int, what: str) -> None:  # not the message alone: not picklable
+        super().__init__(f"check {n} on {what} failed")
+
+
+def _check_fails() -> None:
+    raise _RefusedError(3, "the log")
+
+
+def test_a_failed_check_stays_a_failed_check() -> None:
+    """An exception that does not pickle comes back as its kind: a failed check (exit 1,
+    "check failed") stays one."""
+    with pytest.raises(CheckFailedError, match="check 3 on the log failed"):
+        Forked(_check_fails).result()

@@ -82,11 +82,14 @@ def test_a_childs_error_is_raised_in_the_caller(runs, tmp_path, monkeypatch):
 
     monkeypatch.setattr(figure_fork, "plot_replay", fails)  # copied into the children
     figs = FigureFork(runs, tmp_path)
+    pids = figs.pids
     with pytest.raises(InputError) as err:
         figs.wait()
     assert str(err.value) == "bad figure input 7 in errors"  # once, not re-wrapped
     assert err.value.field == "figure"
-    assert figs.pids == []  # the other child ended and reaped too
+    for pid in pids:  # the other child ended and reaped too
+        with pytest.raises(ChildProcessError):
+            os.waitpid(pid, os.WNOHANG)
 
 
 def test_a_child_that_dies_is_an_error_naming_it(runs, tmp_path, monkeypatch):
@@ -126,9 +129,11 @@ def test_kill_ends_the_children_and_leaves_no_temporary_file(runs, tmp_path, mon
 
 def test_an_exception_in_the_block_kills_the_children(runs, tmp_path, monkeypatch):
     monkeypatch.setattr(figure_fork, "plot_replay", _hangs)
+    t0 = time.monotonic()
     with pytest.raises(RuntimeError, match="elsewhere"), FigureFork(runs, tmp_path) as figs:
         pids = figs.pids
         raise RuntimeError("an error elsewhere")
+    assert time.monotonic() - t0 < 4  # ended at once, not waited for (they sleep 60 s)
     for pid in pids:
         with pytest.raises(ChildProcessError):
             os.waitpid(pid, os.WNOHANG)

@@ -108,10 +108,14 @@ def test_beyond_the_range_is_inf_as_in_pybullet():
         plant.close()
 
 
-@pytest.mark.parametrize("rel", ["franka_panda/panda.urdf", "kuka_iiwa/model.urdf"])
+@pytest.mark.parametrize("rel", ["franka_panda/panda.urdf", "kuka_iiwa/model.urdf",
+                                 "xarm/xarm6_robot.urdf"])
 def test_pybullet_data_robots_mesh_hulls(rel):
     """Mesh links (convex hulls of their vertices): pybullet's hull is inflated by its
-    margin, so it is nearer by 1 mm (within its own GJK tolerance, 5e-5 m); seed 22."""
+    margin, so it is nearer by 1 mm (within its own GJK tolerance, 5e-5 m); seed 22.
+    The least distances (what the replay and the simulation ask for) are the table's,
+    bit for bit, over every link and over every other one. pybullet_data's xArm 6 has
+    V-HACD meshes (several convex pieces per file: a hull each, as Bullet loads them)."""
     urdf = str(Path(pybullet_data.getDataPath()) / rel)
     model = load_robot(RobotConfig(urdf=urdf, chains={}, segments={}))
     plant = Plant("kinematic", model=model)
@@ -133,6 +137,12 @@ def test_pybullet_data_robots_mesh_hulls(rel):
             fast = plant.closest_distances()
             ref = plant.closest_distances(method="pybullet")
             _check_points(fast)
+            some = set(fast.links[::2])
+            least = plant.least_distances(some)
+            rows = [i for i, n in enumerate(fast.links) if n in some]
+            assert (least.robot, least.links) == (fast.d.min(), fast.d[rows].min())
+            alone = plant.least_distances(some, robot=False)  # the others not computed
+            assert alone.links == least.links and np.isnan(alone.robot)
             fin = np.isfinite(ref.d) & (ref.d > 0)
             diffs.append((fast.d - ref.d)[fin])
     finally:
@@ -164,7 +174,8 @@ URDF = f"""<robot name="probe">
 
 def test_sphere_and_capsule_links_and_an_unsupported_obstacle(tmp_path):
     """A robot of a sphere, a capsule and a box (seed 23): exact against pybullet where
-    faces are nearest; a plane obstacle (no primitive here) is pybullet's, unchanged."""
+    faces are nearest; an obstacle of a plane (no primitive here) and a sphere is
+    pybullet's, unchanged, in the table and in the least distances too."""
     path = tmp_path / "probe.urdf"
     path.write_text(URDF)
     model = load_robot(RobotConfig(urdf=str(path), chains={}, segments={}))
@@ -174,15 +185,17 @@ def test_sphere_and_capsule_links_and_an_unsupported_obstacle(tmp_path):
     plant.add_obstacle("ball", [ball])
     plant.add_obstacle("stick", [stick])
     b = plant.bullet
-    plane = b.call("createMultiBody", baseMass=0.0, basePosition=[0, 0, -0.2],
+    plane = b.call("createMultiBody", baseMass=0.0, basePosition=[0, 0, -3.0],
                    baseCollisionShapeIndex=b.call("createCollisionShape", b.p.GEOM_PLANE))
-    plant.add_obstacle("floor", [plane])
+    pebble = make_body(plant.bullet, "sphere", {"radius": 0.04}, [1, 0, 0, 1])
+    plant.add_obstacle("floor", [plane, pebble])  # a supported body beside an unsupported
+    some = set(plant.closest_distances().links[::2])
     rng = np.random.default_rng(23)
     exact = 0
     try:
         for _ in range(60):
             plant.reset(rng.uniform(model.lower, model.upper))
-            for body in (ball, stick):
+            for body in (ball, stick, pebble):
                 qq = rng.normal(size=4)
                 plant.bullet.call("resetBasePositionAndOrientation", body,
                                   rng.uniform([-0.7, -0.7, 0.0], [0.7, 0.7, 0.7]).tolist(),
@@ -191,7 +204,10 @@ def test_sphere_and_capsule_links_and_an_unsupported_obstacle(tmp_path):
             ref = plant.closest_distances(method="pybullet")
             _check_points(fast)
             assert np.isfinite(fast.d[:, 2]).all()
-            np.testing.assert_array_equal(fast.d[:, 2], ref.d[:, 2])  # the plane: pybullet's
+            np.testing.assert_array_equal(fast.d[:, 2], ref.d[:, 2])  # the floor: pybullet's
+            least = plant.least_distances(some)
+            rows = [i for i, n in enumerate(fast.links) if n in some]
+            assert (least.robot, least.links) == (fast.d.min(), fast.d[rows].min())
             gap = (ref.d - fast.d)[:, :2]
             assert gap.min() >= -1e-6 and gap.max() <= EDGE + 1e-6
             exact += int(np.sum(np.abs(gap) <= 1e-6))

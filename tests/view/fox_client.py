@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from foxglove.websocket import PlaybackStatus
+
 ROOT = Path(__file__).resolve().parents[2]
 SUBPROTOCOL = "foxglove.sdk.v1"  # what the SDK's server accepts (foxglove.websocket.v1: 400)
 URL = re.compile(r"ws://localhost:(\d+)")
@@ -33,8 +35,10 @@ class Session:
     states: list[bytes] = field(default_factory=list)
 
 
-#: The playback state opcode (server to client) and its ``Ended`` status.
-STATE_OP, ENDED = 5, 3
+#: The playback state's opcode (server to client, foxglove.sdk.v1) and the SDK's
+#: ``Ended`` status, as the server sends it.
+STATE_OP = 5
+ENDED = int(PlaybackStatus.Ended)
 
 
 async def _session(port: int, topics: list[str], quiet_s: float, limit_s: float,
