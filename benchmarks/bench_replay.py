@@ -135,8 +135,9 @@ def distance_method(method: str) -> Iterator[None]:
         return
 
     def reference(self: Plant, links, max_distance: float = 5.0, *, method: str = method,
-                  obstacle_poses=None):
-        return original(self, links, max_distance, method=method)
+                  obstacle_poses=None, robot: bool = True):
+        # pybullet reads the obstacles where a sync puts them, not obstacle_poses
+        return original(self, links, max_distance, method=method, robot=robot)
 
     Plant.least_distances = reference  # type: ignore[method-assign]
     try:
